@@ -1,0 +1,69 @@
+cmake_minimum_required(VERSION 3.20)
+project(backstep VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Real-time adaptive back-stepping control for differential-drive robots")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(BACKSTEP_WERROR "Treat warnings as errors" OFF)
+option(BACKSTEP_BUILD_TESTS "Build the tests" ON)
+option(BACKSTEP_BUILD_CLI "Build the configuration library and the CLI (needs yaml-cpp, CLI11)" ON)
+option(BACKSTEP_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" OFF)
+option(BACKSTEP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+
+# Warnings for our own targets only (never for consumers of the INTERFACE target).
+add_library(backstep_warnings INTERFACE)
+target_compile_options(backstep_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion-null
+                       $<$<BOOL:${BACKSTEP_WERROR}>:-Werror>)
+if(BACKSTEP_SANITIZE)
+  target_compile_options(backstep_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(backstep_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# The real-time core: header-only, needs only Eigen.
+add_library(backstep_core INTERFACE)
+add_library(backstep::core ALIAS backstep_core)
+set_target_properties(backstep_core PROPERTIES EXPORT_NAME core)
+target_include_directories(backstep_core INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(backstep_core INTERFACE Eigen3::Eigen)
+target_compile_features(backstep_core INTERFACE cxx_std_17)
+
+install(TARGETS backstep_core EXPORT backstepTargets)
+install(DIRECTORY include/backstep DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+if(BACKSTEP_BUILD_CLI)
+  add_subdirectory(src)
+endif()
+
+if(BACKSTEP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(BACKSTEP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+# The exported package: find_package(backstep CONFIG REQUIRED) gives backstep::core
+# (and backstep::config when it was built).
+include(CMakePackageConfigHelpers)
+set(BACKSTEP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/backstep)
+install(EXPORT backstepTargets NAMESPACE backstep:: DESTINATION ${BACKSTEP_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/backstepConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/backstepConfig.cmake INSTALL_DESTINATION ${BACKSTEP_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/backstepConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/backstepConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/backstepConfigVersion.cmake
+  DESTINATION ${BACKSTEP_INSTALL_CMAKEDIR})

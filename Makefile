@@ -1,0 +1,35 @@
+# The two commands of the quick start: `make demo` and `make test`.
+# Each installs what is missing (Debian packages with apt-get, Python
+# packages with pip into .venv), configures, builds into build/ and runs.
+
+SHELL := /bin/bash
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+WERROR ?= $(if $(CI),ON,OFF)
+
+# Debian packages the build needs (see README "Dependencies").
+APT_PACKAGES := cmake ninja-build g++ libeigen3-dev libyaml-cpp-dev libcli11-dev \
+                nlohmann-json3-dev libgtest-dev
+
+.PHONY: all deps build demo test clean
+
+all: build
+
+deps:
+	@./tools/install-deps.sh $(APT_PACKAGES)
+
+$(BUILD)/build.ninja: CMakeLists.txt | deps
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release -DBACKSTEP_WERROR=$(WERROR) $(CMAKE_FLAGS)
+
+build: deps $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	./$(BUILD)/src/backstep demo --config-dir config --out out/demo
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+clean:
+	rm -rf $(BUILD) out

@@ -1,0 +1,124 @@
+// Floor 4: the one controller interface the simulation, the CLI, Python and
+// the firmware loop share, and the fixed-gain baseline behind it
+// (Kanayama's kinematic law feeding the PD wheel loop).
+#pragma once
+
+#include "backstep/kanayama.hpp"
+#include "backstep/plant.hpp"
+#include "backstep/wheel_pd.hpp"
+
+namespace backstep {
+
+/// What a controller reports each period, besides its status.
+template <class Scalar>
+struct ControlOutput {
+  Vec2<Scalar> torque = Vec2<Scalar>::Zero();          ///< [τ_R, τ_L] to apply over the period [N m]
+  Vec2<Scalar> command = Vec2<Scalar>::Zero();         ///< [v_c, ω_c]
+  Vec3<Scalar> error = Vec3<Scalar>::Zero();           ///< e_p = [e_x, e_y, e_θ]
+  Vec3<Scalar> gains = Vec3<Scalar>::Zero();           ///< [K_x, K_y, K_θ] used this period
+  Vec2<Scalar> velocity_error = Vec2<Scalar>::Zero();  ///< [v_c − v, ω_c − ω]
+};
+
+/// The interface: a reference sample, the measured state [x, y, θ, v, ω] and
+/// dt in; torques and a status out. `step` is real-time safe in every
+/// implementation: noexcept, allocation-free, and on a fault it outputs zero
+/// torque and leaves its adapted state (gains, weights) unchanged.
+template <class Scalar>
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
+                      ControlOutput<Scalar>& out) noexcept = 0;
+  /// Back to the configured initial condition, starting from `measured`.
+  virtual void reset(const PlantState<Scalar>& measured) noexcept = 0;
+  /// The name used by the CLI, the config and Python ("fixed", ...).
+  virtual const char* name() const noexcept = 0;
+};
+
+/// Everything the back-stepping baseline is configured with.
+template <class Scalar>
+struct BacksteppingParams {
+  KanayamaGains<Scalar> gains;
+  VelocityLimits<Scalar> limits;
+  WheelPdParams<Scalar> wheel_pd;
+  WheelGeometry<Scalar> geometry;  ///< the controller's nominal R and L (for inverse kinematics)
+
+  ParamError validate() const noexcept {
+    ParamError e;
+    if (!(e = gains.validate()).ok()) return e;
+    if (!(e = limits.validate()).ok()) return e;
+    if (!(e = wheel_pd.validate()).ok()) return e;
+    return geometry.validate();
+  }
+};
+
+/// The shared inner part of every back-stepping controller: given gains,
+/// run Kanayama's law, turn [v_c, ω_c] into wheel speeds and close the PD
+/// loop on them. Real-time safe.
+template <class Scalar>
+class BacksteppingCore {
+ public:
+  explicit BacksteppingCore(const BacksteppingParams<Scalar>& p)
+      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd) {}
+
+  void reset(const PlantState<Scalar>& measured) noexcept {
+    kinematic_.reset(measured.template tail<2>());
+    pd_.reset();
+  }
+
+  /// Kanayama, then the wheel loop. `out.gains` is set to `gains`.
+  Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
+              const KanayamaGains<Scalar>& gains, Scalar dt, ControlOutput<Scalar>& out) noexcept {
+    const Vec2<Scalar> velocity = measured.template tail<2>();
+    if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
+    if (!all_finite(velocity)) return fail(out, Status::fault_invalid_input);
+    const Status s = kinematic_.step(ref, measured.template head<3>(), gains, dt, kin_);
+    if (is_fault(s)) return fail(out, s);
+    const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
+    const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);
+    const Status sp = pd_.step(wheel_cmd, wheel_meas, dt, pd_out_);
+    if (is_fault(sp)) return fail(out, sp);
+    out.torque = pd_out_.torque;
+    out.command = kin_.command;
+    out.error = kin_.error;
+    out.gains = gains.vector();
+    out.velocity_error = kin_.command - velocity;
+    return s | sp;
+  }
+
+  const BacksteppingParams<Scalar>& params() const noexcept { return p_; }
+  const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
+  const WheelPdOutput<Scalar>& wheel_output() const noexcept { return pd_out_; }
+
+ private:
+  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept {
+    out.torque.setZero();
+    return s;
+  }
+
+  BacksteppingParams<Scalar> p_;
+  KanayamaController<Scalar> kinematic_;
+  WheelPd<Scalar> pd_;
+  KanayamaOutput<Scalar> kin_;
+  WheelPdOutput<Scalar> pd_out_;
+};
+
+/// The paper's baseline: back-stepping with constant gains ("fixed").
+template <class Scalar>
+class FixedGainController final : public Controller<Scalar> {
+ public:
+  explicit FixedGainController(const BacksteppingParams<Scalar>& p = {}) : core_(p) {}
+
+  Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
+              ControlOutput<Scalar>& out) noexcept override {
+    return core_.step(ref, measured, core_.params().gains, dt, out);
+  }
+  void reset(const PlantState<Scalar>& measured) noexcept override { core_.reset(measured); }
+  const char* name() const noexcept override { return "fixed"; }
+  const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
+
+ private:
+  BacksteppingCore<Scalar> core_;
+};
+
+}  // namespace backstep

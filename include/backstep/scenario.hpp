@@ -1,0 +1,220 @@
+// Floor 5: a scenario as data (what a YAML file describes) and the
+// builders that turn it into a trajectory, a plant, a controller and a
+// simulation. No file or YAML access here: src/ loads and validates the
+// file into this struct. Building allocates; it is configure-time code.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backstep/controller.hpp"
+#include "backstep/simulation.hpp"
+#include "backstep/trajectory.hpp"
+
+namespace backstep {
+
+using Vec2List = std::vector<Vec2<double>, Eigen::aligned_allocator<Vec2<double>>>;
+
+struct TrajectoryConfig {
+  enum class Type { linear, sinusoidal, rectangular, circular, waypoints };
+  Type type = Type::linear;
+  // linear
+  Vec2<double> start = Vec2<double>::Zero();  ///< [m] start point (linear, sinusoidal)
+  double heading = EIGEN_PI / 4;              ///< [rad]
+  double speed = 0.5;                         ///< [m/s] (linear, rectangular, circular)
+  // sinusoidal: x = x0 + u t, y = y0 + A sin(ω t)
+  double forward_speed = 0.5;      ///< u [m/s]
+  double amplitude = 1.0;          ///< A [m]
+  double angular_frequency = 0.5;  ///< ω [rad/s]
+  // rectangular (any polygon), visited in order at `speed`
+  Vec2List corners = {Vec2<double>(0, 0), Vec2<double>(4, 0), Vec2<double>(4, 3), Vec2<double>(0, 3)};
+  bool closed = true;  ///< back to the first corner
+  // circular
+  Vec2<double> centre = Vec2<double>::Zero();  ///< [m]
+  double radius = 1.5;                         ///< [m]
+  double start_angle = -EIGEN_PI / 2;          ///< [rad] polar angle of the start point
+  int direction = 1;                           ///< +1 counter-clockwise, −1 clockwise
+  // waypoints (inline, or read from a CSV by the loader)
+  std::vector<Waypoint<double>> waypoints;
+  WaypointTrajectory<double>::Interpolation interpolation = WaypointTrajectory<double>::Interpolation::cubic;
+};
+
+/// The controller's configuration. `type` is one of controller_types().
+struct ControllerConfig {
+  std::string type = "fixed";
+  BacksteppingParams<double> backstepping;  ///< gains, limits, wheel PD (geometry from the nominal robot)
+};
+
+/// The controller names the library knows, for help texts and errors.
+inline const std::vector<std::string>& controller_types() {
+  static const std::vector<std::string> names = {"fixed"};
+  return names;
+}
+
+struct ScenarioConfig {
+  std::string name = "scenario";
+  double duration = 20;                              ///< [s]
+  Vec3<double> initial_pose = Vec3<double>::Zero();  ///< [m, m, rad]
+  Vec2<double> initial_velocity = Vec2<double>::Zero();  ///< [m/s, rad/s]
+  double control_period = 0.01;  ///< T [s]
+  int substeps = 10;             ///< RK4 steps per period
+  TrajectoryConfig trajectory;
+  RobotParams<double> robot;  ///< the controller's nominal model
+  PlantParams<double> plant;  ///< the simulated robot (its own parameters: model uncertainty)
+  ControllerConfig controller;
+
+  template <class Scalar>
+  SimulationParams<Scalar> simulation_params() const {
+    SimulationParams<Scalar> p;
+    p.control_period = Scalar(control_period);
+    p.substeps = substeps;
+    p.duration = Scalar(duration);
+    p.initial_state << Scalar(initial_pose[0]), Scalar(initial_pose[1]), Scalar(initial_pose[2]),
+        Scalar(initial_velocity[0]), Scalar(initial_velocity[1]);
+    return p;
+  }
+};
+
+namespace detail {
+template <class Scalar>
+Vec2<Scalar> cast2(const Vec2<double>& v) {
+  return v.cast<Scalar>();
+}
+template <class Scalar>
+RobotParams<Scalar> cast_robot(const RobotParams<double>& r) {
+  return {Scalar(r.chassis_mass),       Scalar(r.chassis_inertia),        Scalar(r.wheel_mass),
+          Scalar(r.wheel_spin_inertia), Scalar(r.wheel_diameter_inertia), Scalar(r.wheel_radius),
+          Scalar(r.half_track),         Scalar(r.com_offset)};
+}
+}  // namespace detail
+
+template <class Scalar>
+std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
+  using T = TrajectoryConfig::Type;
+  switch (c.type) {
+    case T::linear:
+      return std::make_unique<LinearTrajectory<Scalar>>(detail::cast2<Scalar>(c.start), Scalar(c.heading),
+                                                        Scalar(c.speed));
+    case T::sinusoidal:
+      return std::make_unique<SinusoidalTrajectory<Scalar>>(Scalar(c.forward_speed), Scalar(c.amplitude),
+                                                            Scalar(c.angular_frequency), detail::cast2<Scalar>(c.start));
+    case T::circular:
+      return std::make_unique<CircularTrajectory<Scalar>>(detail::cast2<Scalar>(c.centre), Scalar(c.radius),
+                                                          Scalar(c.speed), Scalar(c.start_angle), c.direction);
+    case T::rectangular: {
+      std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>> corners;
+      for (const auto& p : c.corners) corners.push_back(p.cast<Scalar>());
+      return std::make_unique<WaypointTrajectory<Scalar>>(polygon_waypoints<Scalar>(corners, Scalar(c.speed), c.closed),
+                                                          WaypointTrajectory<Scalar>::Interpolation::linear);
+    }
+    case T::waypoints: {
+      std::vector<Waypoint<Scalar>> w;
+      for (const auto& p : c.waypoints) w.push_back({Scalar(p.t), Scalar(p.x), Scalar(p.y)});
+      const auto interp = c.interpolation == WaypointTrajectory<double>::Interpolation::linear
+                              ? WaypointTrajectory<Scalar>::Interpolation::linear
+                              : WaypointTrajectory<Scalar>::Interpolation::cubic;
+      return std::make_unique<WaypointTrajectory<Scalar>>(std::move(w), interp);
+    }
+  }
+  return nullptr;
+}
+
+template <class Scalar>
+PlantParams<Scalar> plant_params(const ScenarioConfig& s) {
+  PlantParams<Scalar> p;
+  p.robot = detail::cast_robot<Scalar>(s.plant.robot);
+  p.friction.viscous = Scalar(s.plant.friction.viscous);
+  p.disturbance.bias = detail::cast2<Scalar>(s.plant.disturbance.bias);
+  p.disturbance.amplitude = detail::cast2<Scalar>(s.plant.disturbance.amplitude);
+  p.disturbance.frequency = Scalar(s.plant.disturbance.frequency);
+  p.disturbance.phase = detail::cast2<Scalar>(s.plant.disturbance.phase);
+  return p;
+}
+
+template <class Scalar>
+BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
+  const BacksteppingParams<double>& b = s.controller.backstepping;
+  BacksteppingParams<Scalar> p;
+  p.gains = {Scalar(b.gains.k_x), Scalar(b.gains.k_y), Scalar(b.gains.k_theta)};
+  p.limits = {Scalar(b.limits.v_max), Scalar(b.limits.omega_max), Scalar(b.limits.accel_max),
+              Scalar(b.limits.alpha_max)};
+  p.wheel_pd.kp = detail::cast2<Scalar>(b.wheel_pd.kp);
+  p.wheel_pd.kd = detail::cast2<Scalar>(b.wheel_pd.kd);
+  p.wheel_pd.derivative_filter = Scalar(b.wheel_pd.derivative_filter);
+  p.wheel_pd.torque_max = Scalar(b.wheel_pd.torque_max);
+  p.wheel_pd.curvature_keeping = b.wheel_pd.curvature_keeping;
+  p.geometry = {Scalar(s.robot.wheel_radius), Scalar(s.robot.half_track)};
+  return p;
+}
+
+/// The controller `type` names, built for this scenario (`type` overrides
+/// the scenario's own when not empty). Throws std::invalid_argument for an
+/// unknown name.
+template <class Scalar>
+std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, const std::string& type = "") {
+  const std::string& t = type.empty() ? s.controller.type : type;
+  if (t == "fixed") return std::make_unique<FixedGainController<Scalar>>(backstepping_params<Scalar>(s));
+  std::string known;
+  for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("controller.type = " + t + ": expected one of " + known);
+}
+
+/// The paper's four scenarios with MATH.md's defaults ("linear",
+/// "sinusoidal", "rectangular", "circular"), plant = nominal model. The YAML
+/// files in config/scenarios/ describe the same (a test checks it).
+inline ScenarioConfig paper_scenario(const std::string& name) {
+  ScenarioConfig s;
+  s.name = name;
+  using T = TrajectoryConfig::Type;
+  if (name == "linear") {
+    s.trajectory.type = T::linear;
+    s.duration = 20;
+    s.initial_pose << 0, 1, 0;
+  } else if (name == "sinusoidal") {
+    s.trajectory.type = T::sinusoidal;
+    s.duration = 30;
+  } else if (name == "rectangular") {
+    s.trajectory.type = T::rectangular;
+    s.duration = 28;
+    s.initial_pose << 0, 1, 0;
+    s.controller.backstepping.gains.k_y = 65;
+  } else if (name == "circular") {
+    s.trajectory.type = T::circular;
+    s.duration = 40;
+  } else {
+    throw std::invalid_argument("paper scenario = " + name +
+                                ": expected one of linear, sinusoidal, rectangular, circular");
+  }
+  return s;
+}
+
+inline const std::vector<std::string>& paper_scenario_names() {
+  static const std::vector<std::string> names = {"linear", "sinusoidal", "rectangular", "circular"};
+  return names;
+}
+
+/// A scenario built and ready to run: owns every piece the loop references.
+template <class Scalar>
+class ScenarioRun {
+ public:
+  explicit ScenarioRun(const ScenarioConfig& s, const std::string& controller_type = "")
+      : trajectory_(make_trajectory<Scalar>(s.trajectory)),
+        plant_(plant_params<Scalar>(s)),
+        controller_(make_controller<Scalar>(s, controller_type)),
+        simulation_(*trajectory_, plant_, *controller_, s.simulation_params<Scalar>()) {}
+
+  Simulation<Scalar>& simulation() noexcept { return simulation_; }
+  const Simulation<Scalar>& simulation() const noexcept { return simulation_; }
+  Controller<Scalar>& controller() noexcept { return *controller_; }
+  const Plant<Scalar>& plant() const noexcept { return plant_; }
+  const Trajectory<Scalar>& trajectory() const noexcept { return *trajectory_; }
+
+ private:
+  std::unique_ptr<Trajectory<Scalar>> trajectory_;
+  Plant<Scalar> plant_;
+  std::unique_ptr<Controller<Scalar>> controller_;
+  Simulation<Scalar> simulation_;
+};
+
+}  // namespace backstep

@@ -1,0 +1,156 @@
+// Floor 5: the closed loop. Trajectory → controller → plant, one control
+// period at a time, into a log allocated once at construction.
+//
+// Row k of the log holds the state measured at t_k = k T and the commands
+// computed from it and applied over [t_k, t_k + T). The plant is integrated
+// over that interval by `substeps` RK4 steps with the torque held.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "backstep/controller.hpp"
+#include "backstep/metrics.hpp"
+#include "backstep/trajectory.hpp"
+
+namespace backstep {
+
+template <class Scalar>
+struct SimulationParams {
+  Scalar control_period = Scalar(0.01);  ///< T [s]
+  int substeps = 10;                     ///< RK4 steps per control period
+  Scalar duration = Scalar(20);          ///< [s]
+  PlantState<Scalar> initial_state = PlantState<Scalar>::Zero();  ///< [x, y, θ, v, ω] at t = 0
+
+  /// Number of control periods (rows of the log).
+  long periods() const noexcept { return long(std::llround(double(duration) / double(control_period))); }
+
+  ParamError validate() const noexcept {
+    ParamError e;
+    if (!(e = check_positive("simulation.control_period", control_period)).ok()) return e;
+    if (substeps < 1 || substeps > 10000)
+      return {"simulation.substeps", double(substeps), "an integer in [1, 10000]"};
+    if (!(e = check_positive("duration", duration)).ok()) return e;
+    if (duration < control_period) return {"duration", double(duration), ">= simulation.control_period"};
+    if (double(duration) / double(control_period) > 1e9)
+      return {"duration", double(duration), "at most 1e9 control periods"};
+    for (int i = 0; i < 5; ++i)
+      if (!std::isfinite(initial_state[i])) return {"initial_pose / initial_velocity", double(initial_state[i]), "finite values"};
+    return {};
+  }
+};
+
+/// One row of the log: plain Scalars in a fixed order, so the whole log is
+/// one row-major N × kLogColumns array (Python views it without a copy).
+template <class Scalar>
+struct LogRow {
+  Scalar t;
+  Scalar x, y, theta;
+  Scalar x_r, y_r, theta_r, v_r, omega_r;
+  Scalar e_x, e_y, e_theta;
+  Scalar v, omega;
+  Scalar v_c, omega_c;
+  Scalar tau_r, tau_l;
+  Scalar k_x, k_y, k_theta;
+  Scalar e_v, e_omega;  ///< velocity tracking errors v_c − v, ω_c − ω
+  Scalar status;        ///< the controller's Status bits, as a number
+};
+
+constexpr int kLogColumns = 24;
+/// Column names, in LogRow's order, as the CSV header and Python use them.
+inline constexpr std::array<const char*, kLogColumns> kLogColumnNames = {
+    "t",   "x",     "y",     "theta", "x_r", "y_r",   "theta_r", "v_r",  "omega_r", "e_x",     "e_y",   "e_theta",
+    "v",   "omega", "v_c",   "omega_c", "tau_r", "tau_l", "k_x",  "k_y",     "k_theta", "e_v", "e_omega", "status"};
+/// SI units of each column, for CSV readers and plot labels.
+inline constexpr std::array<const char*, kLogColumns> kLogColumnUnits = {
+    "s", "m", "m", "rad", "m", "m", "rad", "m/s", "rad/s", "m", "m", "rad",
+    "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits"};
+
+template <class Scalar>
+class Simulation {
+ public:
+  /// Holds references: the trajectory, plant and controller must outlive it.
+  /// Allocates the log (not real-time).
+  Simulation(const Trajectory<Scalar>& trajectory, const Plant<Scalar>& plant, Controller<Scalar>& controller,
+             const SimulationParams<Scalar>& params)
+      : traj_(trajectory), plant_(plant), ctrl_(controller), p_((throw_if_invalid(params.validate()), params)) {
+    static_assert(sizeof(LogRow<Scalar>) == kLogColumns * sizeof(Scalar), "LogRow must be densely packed");
+    log_.reserve(std::size_t(p_.periods()));
+    reset();
+  }
+
+  /// Back to t = 0 with the initial state; clears the log (keeps its memory).
+  void reset() noexcept {
+    k_ = 0;
+    state_ = p_.initial_state;
+    log_.clear();
+    ctrl_.reset(state_);
+    faults_ = 0;
+  }
+
+  bool done() const noexcept { return k_ >= p_.periods(); }
+
+  /// One control period. Real-time safe (the log is preallocated). A
+  /// faulted controller's zero torque is applied and counted.
+  Status step() noexcept {
+    if (done()) return Status::ok;
+    const Scalar T = p_.control_period;
+    const Scalar t = Scalar(double(k_) * double(T));  // no accumulated round-off in t
+    const ReferenceSample<Scalar> ref = traj_.sample(t);
+    ControlOutput<Scalar> out;
+    Status s = ctrl_.step(ref, state_, T, out);
+    if (is_fault(s)) {
+      out.torque.setZero();
+      ++faults_;
+    }
+    LogRow<Scalar> row;
+    row.t = t;
+    row.x = state_[0], row.y = state_[1], row.theta = state_[2];
+    row.x_r = ref.pose[0], row.y_r = ref.pose[1], row.theta_r = ref.pose[2];
+    row.v_r = ref.v, row.omega_r = ref.omega;
+    row.e_x = out.error[0], row.e_y = out.error[1], row.e_theta = out.error[2];
+    row.v = state_[3], row.omega = state_[4];
+    row.v_c = out.command[0], row.omega_c = out.command[1];
+    row.tau_r = out.torque[0], row.tau_l = out.torque[1];
+    row.k_x = out.gains[0], row.k_y = out.gains[1], row.k_theta = out.gains[2];
+    row.e_v = out.velocity_error[0], row.e_omega = out.velocity_error[1];
+    row.status = Scalar(static_cast<unsigned>(s));
+    log_.push_back(row);  // within the reserved capacity: no allocation
+    const Status sp = plant_.step(state_, out.torque, t, T, p_.substeps);
+    ++k_;
+    return s | sp;
+  }
+
+  /// Run to the end. Returns the number of faulted periods.
+  long run() noexcept {
+    while (!done()) step();
+    return faults_;
+  }
+
+  /// The metrics of what has run so far.
+  Metrics metrics(double reach_threshold = 0.05) const noexcept {
+    MetricsAccumulator<Scalar> acc(double(p_.control_period), double(p_.control_period) * double(p_.periods()),
+                                   reach_threshold);
+    for (const LogRow<Scalar>& r : log_)
+      acc.add({r.t, r.e_x, r.e_y, r.e_theta, r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
+               has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
+    return acc.result();
+  }
+
+  const std::vector<LogRow<Scalar>>& log() const noexcept { return log_; }
+  const PlantState<Scalar>& state() const noexcept { return state_; }
+  const SimulationParams<Scalar>& params() const noexcept { return p_; }
+  long faults() const noexcept { return faults_; }
+
+ private:
+  const Trajectory<Scalar>& traj_;
+  const Plant<Scalar>& plant_;
+  Controller<Scalar>& ctrl_;
+  SimulationParams<Scalar> p_;
+  std::vector<LogRow<Scalar>> log_;
+  PlantState<Scalar> state_;
+  long k_ = 0, faults_ = 0;
+};
+
+}  // namespace backstep

@@ -1,0 +1,263 @@
+// Floor 2: reference trajectories behind one interface (MATH.md
+// "Reference trajectories").
+//
+// A trajectory answers `sample(t)` with the reference pose q_r, v_r, ω_r and
+// their rates, analytic where the shape allows. θ_r = atan2(ẏ_r, ẋ_r),
+// v_r = |ṗ_r|, ω_r = (ẋ ÿ − ẏ ẍ)/(ẋ² + ẏ²). Sampling is real-time safe;
+// constructing a waypoint trajectory allocates (configure time only).
+#pragma once
+
+#include <algorithm>
+#include <vector>
+
+#include "backstep/types.hpp"
+
+namespace backstep {
+
+template <class Scalar>
+struct ReferenceSample {
+  Vec3<Scalar> pose = Vec3<Scalar>::Zero();  ///< q_r = [x_r, y_r, θ_r]
+  Scalar v = Scalar(0);                      ///< v_r [m/s]
+  Scalar omega = Scalar(0);                  ///< ω_r [rad/s]
+  Scalar v_dot = Scalar(0);                  ///< v̇_r [m/s²]
+  Scalar omega_dot = Scalar(0);              ///< ω̇_r [rad/s²]
+};
+
+/// The common interface. Implementations are immutable after construction,
+/// so one trajectory may be sampled from several threads.
+template <class Scalar>
+class Trajectory {
+ public:
+  virtual ~Trajectory() = default;
+  /// The reference at time t [s]. Real-time safe.
+  virtual ReferenceSample<Scalar> sample(Scalar t) const noexcept = 0;
+};
+
+/// Reference from position derivatives (ṗ, p̈, p⃛) of a planar curve.
+template <class Scalar>
+ReferenceSample<Scalar> sample_from_derivatives(Scalar x, Scalar y, Scalar dx, Scalar dy, Scalar ddx, Scalar ddy,
+                                                Scalar dddx, Scalar dddy, Scalar fallback_heading) noexcept {
+  ReferenceSample<Scalar> r;
+  const Scalar speed2 = dx * dx + dy * dy;
+  r.v = std::sqrt(speed2);
+  const Scalar tiny = std::numeric_limits<Scalar>::epsilon() * Scalar(16);
+  if (r.v > tiny) {
+    const Scalar cross = dx * ddy - dy * ddx;
+    r.pose << x, y, std::atan2(dy, dx);
+    r.omega = cross / speed2;
+    r.v_dot = (dx * ddx + dy * ddy) / r.v;
+    // d/dt (cross / speed²)
+    const Scalar dcross = dx * dddy - dy * dddx;
+    const Scalar dspeed2 = Scalar(2) * (dx * ddx + dy * ddy);
+    r.omega_dot = (dcross * speed2 - cross * dspeed2) / (speed2 * speed2);
+  } else {
+    r.pose << x, y, wrap_angle(fallback_heading);
+  }
+  return r;
+}
+
+/// Straight line from `start` with heading ψ at constant speed.
+template <class Scalar>
+class LinearTrajectory final : public Trajectory<Scalar> {
+ public:
+  LinearTrajectory(Vec2<Scalar> start = Vec2<Scalar>::Zero(), Scalar heading = Scalar(EIGEN_PI / 4),
+                   Scalar speed = Scalar(0.5))
+      : start_(start), heading_(heading), speed_(speed) {
+    throw_if_invalid(check_finite("trajectory.start[0]", start[0]));
+    throw_if_invalid(check_finite("trajectory.start[1]", start[1]));
+    throw_if_invalid(check_finite("trajectory.heading", heading));
+    throw_if_invalid(check_positive("trajectory.speed", speed));
+  }
+  ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
+    ReferenceSample<Scalar> r;
+    const Scalar c = std::cos(heading_), s = std::sin(heading_);
+    r.pose << start_[0] + speed_ * t * c, start_[1] + speed_ * t * s, wrap_angle(heading_);
+    r.v = speed_;
+    return r;
+  }
+
+ private:
+  Vec2<Scalar> start_;
+  Scalar heading_, speed_;
+};
+
+/// x_r = x0 + u t, y_r = y0 + A sin(ω_s t).
+template <class Scalar>
+class SinusoidalTrajectory final : public Trajectory<Scalar> {
+ public:
+  SinusoidalTrajectory(Scalar forward_speed = Scalar(0.5), Scalar amplitude = Scalar(1),
+                       Scalar angular_frequency = Scalar(0.5), Vec2<Scalar> start = Vec2<Scalar>::Zero())
+      : u_(forward_speed), a_(amplitude), w_(angular_frequency), start_(start) {
+    throw_if_invalid(check_positive("trajectory.forward_speed", forward_speed));
+    throw_if_invalid(check_finite("trajectory.amplitude", amplitude));
+    throw_if_invalid(check_nonnegative("trajectory.angular_frequency", angular_frequency));
+    throw_if_invalid(check_finite("trajectory.start[0]", start[0]));
+    throw_if_invalid(check_finite("trajectory.start[1]", start[1]));
+  }
+  ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
+    const Scalar s = std::sin(w_ * t), c = std::cos(w_ * t);
+    return sample_from_derivatives(start_[0] + u_ * t, start_[1] + a_ * s, u_, a_ * w_ * c, Scalar(0),
+                                   -a_ * w_ * w_ * s, Scalar(0), -a_ * w_ * w_ * w_ * c, Scalar(0));
+  }
+
+ private:
+  Scalar u_, a_, w_;
+  Vec2<Scalar> start_;
+};
+
+/// Circle of radius r about `centre` at constant speed, counter-clockwise
+/// (direction +1) or clockwise (−1), starting at polar angle φ0.
+template <class Scalar>
+class CircularTrajectory final : public Trajectory<Scalar> {
+ public:
+  CircularTrajectory(Vec2<Scalar> centre = Vec2<Scalar>::Zero(), Scalar radius = Scalar(1.5),
+                     Scalar speed = Scalar(0.5), Scalar start_angle = Scalar(-EIGEN_PI / 2), int direction = 1)
+      : centre_(centre), r_(radius), speed_(speed), phi0_(start_angle), dir_(direction >= 0 ? 1 : -1) {
+    throw_if_invalid(check_finite("trajectory.centre[0]", centre[0]));
+    throw_if_invalid(check_finite("trajectory.centre[1]", centre[1]));
+    throw_if_invalid(check_positive("trajectory.radius", radius));
+    throw_if_invalid(check_positive("trajectory.speed", speed));
+    throw_if_invalid(check_finite("trajectory.start_angle", start_angle));
+  }
+  ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
+    ReferenceSample<Scalar> r;
+    const Scalar rate = Scalar(dir_) * speed_ / r_;
+    const Scalar phi = phi0_ + rate * t;
+    r.pose << centre_[0] + r_ * std::cos(phi), centre_[1] + r_ * std::sin(phi),
+        wrap_angle(phi + Scalar(dir_) * Scalar(EIGEN_PI / 2));
+    r.v = speed_;
+    r.omega = rate;
+    return r;
+  }
+
+ private:
+  Vec2<Scalar> centre_;
+  Scalar r_, speed_, phi0_;
+  int dir_;
+};
+
+/// A timed waypoint: the robot should be at (x, y) at time t.
+template <class Scalar>
+struct Waypoint {
+  Scalar t, x, y;
+};
+
+/// Through timed waypoints, either piecewise linear (constant speed per
+/// segment, heading jumps at the corners, ω_r = 0: the paper's rectangle) or
+/// a C¹ cubic Hermite spline with Catmull–Rom tangents (analytic v_r, ω_r).
+/// Before the first and after the last time the reference rests at the end
+/// point with the heading it arrived with.
+template <class Scalar>
+class WaypointTrajectory final : public Trajectory<Scalar> {
+ public:
+  enum class Interpolation { linear, cubic };
+
+  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation)
+      : pts_(std::move(points)), interp_(interpolation) {
+    if (pts_.size() < 2)
+      throw_if_invalid({"trajectory.waypoints", double(pts_.size()), "at least 2 waypoints"});
+    for (std::size_t i = 0; i < pts_.size(); ++i) {
+      throw_if_invalid(check_finite("trajectory.waypoints[].t", pts_[i].t));
+      throw_if_invalid(check_finite("trajectory.waypoints[].x", pts_[i].x));
+      throw_if_invalid(check_finite("trajectory.waypoints[].y", pts_[i].y));
+      if (i > 0 && !(pts_[i].t > pts_[i - 1].t))
+        throw_if_invalid({"trajectory.waypoints[].t", double(pts_[i].t), "strictly increasing times"});
+    }
+    tangents_.resize(pts_.size());
+    const std::size_t n = pts_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t a = (i == 0) ? 0 : i - 1, b = (i + 1 == n) ? n - 1 : i + 1;
+      const Scalar dt = pts_[b].t - pts_[a].t;
+      tangents_[i] = Vec2<Scalar>((pts_[b].x - pts_[a].x) / dt, (pts_[b].y - pts_[a].y) / dt);
+    }
+    // The heading held at rest before the start and after the end.
+    start_heading_ = segment_heading(0, Scalar(0));
+    end_heading_ = segment_heading(n - 2, Scalar(0));
+  }
+
+  /// The duration the waypoints span.
+  Scalar start_time() const noexcept { return pts_.front().t; }
+  Scalar end_time() const noexcept { return pts_.back().t; }
+  const std::vector<Waypoint<Scalar>>& waypoints() const noexcept { return pts_; }
+
+  ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
+    ReferenceSample<Scalar> r;
+    if (!(t > pts_.front().t)) {
+      r.pose << pts_.front().x, pts_.front().y, start_heading_;
+      return r;
+    }
+    if (!(t < pts_.back().t)) {
+      r.pose << pts_.back().x, pts_.back().y, end_heading_;
+      return r;
+    }
+    // Binary search for the segment [t_i, t_{i+1}) holding t.
+    const auto it = std::upper_bound(pts_.begin(), pts_.end(), t,
+                                     [](Scalar tt, const Waypoint<Scalar>& w) { return tt < w.t; });
+    const std::size_t i = std::size_t(it - pts_.begin()) - 1;
+    const Waypoint<Scalar>& p0 = pts_[i];
+    const Waypoint<Scalar>& p1 = pts_[i + 1];
+    const Scalar h = p1.t - p0.t;
+    const Scalar s = (t - p0.t) / h;
+    if (interp_ == Interpolation::linear) {
+      const Scalar dx = (p1.x - p0.x) / h, dy = (p1.y - p0.y) / h;
+      r.pose << p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), segment_heading(i, Scalar(0));
+      r.v = std::sqrt(dx * dx + dy * dy);
+      return r;
+    }
+    // Cubic Hermite on s ∈ [0, 1] with tangents scaled by h.
+    const Vec2<Scalar> P0(p0.x, p0.y), P1(p1.x, p1.y);
+    const Vec2<Scalar> M0 = tangents_[i] * h, M1 = tangents_[i + 1] * h;
+    const Scalar s2 = s * s, s3 = s2 * s;
+    const Vec2<Scalar> pos = (2 * s3 - 3 * s2 + 1) * P0 + (s3 - 2 * s2 + s) * M0 + (-2 * s3 + 3 * s2) * P1 +
+                             (s3 - s2) * M1;
+    const Vec2<Scalar> d1 = ((6 * s2 - 6 * s) * P0 + (3 * s2 - 4 * s + 1) * M0 + (-6 * s2 + 6 * s) * P1 +
+                             (3 * s2 - 2 * s) * M1) / h;
+    const Vec2<Scalar> d2 =
+        ((12 * s - 6) * P0 + (6 * s - 4) * M0 + (-12 * s + 6) * P1 + (6 * s - 2) * M1) / (h * h);
+    const Vec2<Scalar> d3 = (12 * P0 + 6 * M0 - 12 * P1 + 6 * M1) / (h * h * h);
+    return sample_from_derivatives(pos[0], pos[1], d1[0], d1[1], d2[0], d2[1], d3[0], d3[1],
+                                   segment_heading(i, Scalar(0)));
+  }
+
+ private:
+  // Heading of segment i; a zero-length segment inherits its predecessor's.
+  Scalar segment_heading(std::size_t i, Scalar fallback) const noexcept {
+    for (std::size_t k = i + 1; k-- > 0;) {
+      const Scalar dx = pts_[k + 1].x - pts_[k].x, dy = pts_[k + 1].y - pts_[k].y;
+      if (dx != Scalar(0) || dy != Scalar(0)) return std::atan2(dy, dx);
+    }
+    return fallback;
+  }
+
+  std::vector<Waypoint<Scalar>> pts_;
+  std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>> tangents_;
+  Interpolation interp_;
+  Scalar start_heading_ = Scalar(0), end_heading_ = Scalar(0);
+};
+
+/// The paper's rectangle: corners visited in order at constant speed, closed
+/// back to the first corner, starting at time 0.
+template <class Scalar>
+std::vector<Waypoint<Scalar>> polygon_waypoints(const std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>& corners,
+                                                Scalar speed, bool closed) {
+  throw_if_invalid(check_positive("trajectory.speed", speed));
+  if (corners.size() < 2)
+    throw_if_invalid({"trajectory.corners", double(corners.size()), "at least 2 corners"});
+  std::vector<Waypoint<Scalar>> w;
+  w.reserve(corners.size() + 1);
+  Scalar t = Scalar(0);
+  w.push_back({t, corners[0][0], corners[0][1]});
+  const std::size_t n = corners.size() + (closed ? 1 : 0);
+  for (std::size_t i = 1; i < n; ++i) {
+    const Vec2<Scalar>& p = corners[i % corners.size()];
+    const Vec2<Scalar> q(w.back().x, w.back().y);
+    const Scalar len = (p - q).norm();
+    if (!(len > Scalar(0)))
+      throw_if_invalid({"trajectory.corners", double(i), "distinct consecutive corners (index shown)"});
+    t += len / speed;
+    w.push_back({t, p[0], p[1]});
+  }
+  return w;
+}
+
+}  // namespace backstep

@@ -1,0 +1,149 @@
+// Floor 1: the vocabulary every other header speaks.
+//
+// Fixed-size Eigen aliases, the status a real-time step returns, angle
+// wrapping, finiteness checks and the construction-time validation error.
+// Real-time safe: everything here is allocation-free and noexcept except
+// `throw_if_invalid`, which is only ever called at construction.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+#if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
+#define BACKSTEP_HAS_EXCEPTIONS 1
+#else
+#define BACKSTEP_HAS_EXCEPTIONS 0
+#include <cstdlib>
+#endif
+
+namespace backstep {
+
+template <class Scalar> using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+template <class Scalar> using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+template <class Scalar> using Vec5 = Eigen::Matrix<Scalar, 5, 1>;
+template <class Scalar> using Mat2 = Eigen::Matrix<Scalar, 2, 2>;
+template <class Scalar> using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
+template <class Scalar> using Mat32 = Eigen::Matrix<Scalar, 3, 2>;
+template <class Scalar> using Mat23 = Eigen::Matrix<Scalar, 2, 3>;
+
+/// Outcome of one real-time step. Values are bit flags so a step can report
+/// several conditions at once (a saturated torque during a limited command).
+/// Anything at or above `fault_invalid_input` means the output is the safe
+/// fallback (zero torque, state unchanged), not a computed command.
+enum class Status : std::uint8_t {
+  ok = 0,
+  command_limited = 1u << 0,   ///< a velocity or acceleration limit clipped v_c or ω_c
+  torque_saturated = 1u << 1,  ///< at least one wheel torque hit its limit
+  gains_clipped = 1u << 2,     ///< gain projection hit K_min or K_max
+  fault_invalid_input = 1u << 6,  ///< NaN/Inf in a measurement, reference or parameter
+  fault_invalid_dt = 1u << 7,     ///< dt was zero, negative or not finite
+};
+
+constexpr Status operator|(Status a, Status b) noexcept {
+  return static_cast<Status>(static_cast<std::uint8_t>(a) | static_cast<std::uint8_t>(b));
+}
+constexpr Status& operator|=(Status& a, Status b) noexcept { return a = a | b; }
+constexpr bool has(Status s, Status flag) noexcept {
+  return (static_cast<std::uint8_t>(s) & static_cast<std::uint8_t>(flag)) != 0;
+}
+/// True when the step produced its safe fallback instead of a command.
+constexpr bool is_fault(Status s) noexcept {
+  return has(s, Status::fault_invalid_input) || has(s, Status::fault_invalid_dt);
+}
+
+/// Wrap an angle to (−π, π].
+template <class Scalar>
+Scalar wrap_angle(Scalar a) noexcept {
+  const Scalar pi = Scalar(EIGEN_PI);
+  const Scalar two_pi = Scalar(2) * pi;
+  if (a > -pi && a <= pi) return a;  // the common case, no libm call
+  a = std::fmod(a + pi, two_pi);
+  if (a <= Scalar(0)) a += two_pi;
+  return a - pi;
+}
+
+template <class Scalar>
+bool is_finite(Scalar a) noexcept {
+  return std::isfinite(a);
+}
+
+template <class Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
+  // (m - m) is zero only for finite entries; NaN and Inf give NaN.
+  return ((m.derived().array() - m.derived().array()) == 0).all();
+}
+
+template <class Scalar>
+bool valid_dt(Scalar dt) noexcept {
+  return std::isfinite(dt) && dt > Scalar(0);
+}
+
+/// A construction-time validation failure: the key, the offending value and
+/// what was expected. `key == nullptr` means valid. Kept free of std::string
+/// so the core can validate in builds without exceptions or heap.
+struct ParamError {
+  const char* key = nullptr;
+  double value = 0.0;
+  const char* expected = nullptr;
+
+  constexpr bool ok() const noexcept { return key == nullptr; }
+  std::string message() const {
+    return std::string(key) + " = " + format_value(value) + ": expected " + expected;
+  }
+
+ private:
+  static std::string format_value(double v) {
+    if (std::isnan(v)) return "nan";
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    return buf;
+  }
+};
+
+/// Helpers for validators: return the first failing check.
+template <class Scalar>
+inline ParamError check_positive(const char* key, Scalar v) noexcept {
+  return (std::isfinite(v) && v > Scalar(0)) ? ParamError{}
+                                             : ParamError{key, double(v), "a finite value > 0"};
+}
+template <class Scalar>
+inline ParamError check_nonnegative(const char* key, Scalar v) noexcept {
+  return (std::isfinite(v) && v >= Scalar(0)) ? ParamError{}
+                                              : ParamError{key, double(v), "a finite value >= 0"};
+}
+template <class Scalar>
+inline ParamError check_finite(const char* key, Scalar v) noexcept {
+  return std::isfinite(v) ? ParamError{} : ParamError{key, double(v), "a finite number"};
+}
+
+/// Thrown at construction when parameters are invalid (never from a step).
+class InvalidParameter : public std::invalid_argument {
+ public:
+  explicit InvalidParameter(const ParamError& e)
+      : std::invalid_argument(e.message()), key_(e.key) {}
+  const std::string& key() const noexcept { return key_; }
+
+ private:
+  std::string key_;
+};
+
+/// Construction-time guard. Without exceptions (firmware builds) an invalid
+/// parameter set is a programming error: validate() first, or this aborts.
+inline void throw_if_invalid(const ParamError& e) {
+  if (e.ok()) return;
+#if BACKSTEP_HAS_EXCEPTIONS
+  throw InvalidParameter(e);
+#else
+  std::abort();
+#endif
+}
+
+}  // namespace backstep

@@ -1,0 +1,90 @@
+#include "test_support.hpp"
+
+#include "backstep/scenario.hpp"
+
+namespace backstep {
+namespace {
+
+template <class Scalar>
+class ClosedLoop : public ::testing::Test {};
+TYPED_TEST_SUITE(ClosedLoop, test::Scalars);
+
+struct Expected {
+  const char* name;
+  double final_position_error;  // [m] at the end of the run
+  double steady_rms;            // [m] over the last 20 %
+  double reach_time;            // [s]
+};
+
+// Measured with the fixed-gain controller (double): 1e-9, 2.2e-3, 2.4e-3 (the
+// sinusoid's curvature keeps a small lag), 2.7e-4 m final errors. The bounds
+// below leave a margin of about 2× (10× where the error is at round-off).
+constexpr Expected kExpected[] = {
+    {"linear", 1e-6, 1e-6, 3.0},
+    {"sinusoidal", 5e-3, 5e-3, 5.0},
+    {"rectangular", 5e-3, 0.2, 27.0},  // corners are heading jumps: steady state includes the last corner
+    {"circular", 1e-3, 1e-3, 4.0},
+};
+
+TYPED_TEST(ClosedLoop, FixedGainsConvergeOnThePaperScenarios) {
+  using S = TypeParam;
+  for (const Expected& ex : kExpected) {
+    ScenarioRun<S> run(paper_scenario(ex.name), "fixed");
+    EXPECT_EQ(run.simulation().run(), 0) << ex.name;
+    const auto& last = run.simulation().log().back();
+    const double final_err = std::hypot(double(last.e_x), double(last.e_y));
+    const Metrics m = run.simulation().metrics();
+    std::printf("%-12s final %.3e m, steady RMS %.3e m, reach %.2f s, IAE %.4f m s, max |tau| %.3f N m\n", ex.name,
+                final_err, m.position_steady_rms, m.reach_time, m.position_iae, m.torque_max);
+    const double slack = std::is_same<S, float>::value ? 10 : 1;  // float: round-off floor near 1e-5
+    EXPECT_LT(final_err, std::max(ex.final_position_error, 2e-5 * (slack - 1)) * 1.0) << ex.name;
+    EXPECT_LT(m.position_steady_rms, std::max(ex.steady_rms, 2e-5 * (slack - 1))) << ex.name;
+    EXPECT_LT(m.reach_time, ex.reach_time) << ex.name;
+    EXPECT_LT(std::abs(double(last.e_theta)), 0.01) << ex.name;
+    EXPECT_LE(m.torque_max, 5.0 + 1e-9) << ex.name;
+  }
+}
+
+TEST(ClosedLoop, FloatTracksDouble) {
+  for (const char* name : {"linear", "circular"}) {
+    ScenarioRun<double> d(paper_scenario(name));
+    ScenarioRun<float> f(paper_scenario(name));
+    d.simulation().run();
+    f.simulation().run();
+    const double iae_d = d.simulation().metrics().position_iae, iae_f = f.simulation().metrics().position_iae;
+    EXPECT_NEAR(iae_f / iae_d, 1.0, 1e-3) << name;
+  }
+}
+
+TEST(ClosedLoop, LogRowsAreTheContract) {
+  ScenarioRun<double> run(paper_scenario("linear"));
+  run.simulation().run();
+  const auto& log = run.simulation().log();
+  ASSERT_EQ(log.size(), 2000u);  // 20 s / 0.01 s
+  EXPECT_EQ(log[0].t, 0.0);
+  EXPECT_NEAR(log[1999].t, 19.99, 1e-12);
+  // Row k: state measured at t_k; the first row is the initial state.
+  EXPECT_EQ(log[0].y, 1.0);
+  EXPECT_EQ(log[0].k_y, 55.0);
+  for (const auto& r : log) {
+    EXPECT_NEAR(r.e_v, r.v_c - r.v, 1e-12);
+    EXPECT_LE(std::abs(r.v_c), 1.5 + 1e-12);
+  }
+}
+
+TEST(ClosedLoop, SameScenarioGivesBitIdenticalLogs) {
+  ScenarioRun<double> a(paper_scenario("sinusoidal")), b(paper_scenario("sinusoidal"));
+  a.simulation().run();
+  b.simulation().run();
+  ASSERT_EQ(a.simulation().log().size(), b.simulation().log().size());
+  EXPECT_EQ(0, std::memcmp(a.simulation().log().data(), b.simulation().log().data(),
+                           a.simulation().log().size() * sizeof(LogRow<double>)));
+  // reset() reproduces the run too.
+  std::vector<LogRow<double>> first = a.simulation().log();
+  a.simulation().reset();
+  a.simulation().run();
+  EXPECT_EQ(0, std::memcmp(first.data(), a.simulation().log().data(), first.size() * sizeof(LogRow<double>)));
+}
+
+}  // namespace
+}  // namespace backstep

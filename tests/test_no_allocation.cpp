@@ -1,0 +1,49 @@
+#include "test_support.hpp"
+
+#include "backstep/scenario.hpp"
+
+namespace backstep {
+namespace {
+
+template <class Scalar>
+class NoAllocation : public ::testing::Test {};
+TYPED_TEST_SUITE(NoAllocation, test::Scalars);
+
+TYPED_TEST(NoAllocation, CoreStepsAllocateNothing) {
+  using S = TypeParam;
+  const Plant<S> plant;
+  KanayamaController<S> kin;
+  WheelPd<S> pd;
+  const CircularTrajectory<S> circle;
+  ScenarioRun<S> run(paper_scenario("rectangular"));  // waypoint trajectory: binary search in sample()
+  PlantState<S> s = PlantState<S>::Zero();
+  KanayamaOutput<S> ko;
+  WheelPdOutput<S> po;
+  test::NoAllocationScope guard;
+  for (int k = 0; k < 100; ++k) {
+    const auto ref = circle.sample(S(k) * S(0.01));
+    kin.step(ref, s.template head<3>(), KanayamaGains<S>{}, S(0.01), ko);
+    pd.step(Vec2<S>(S(1), S(2)), Vec2<S>::Zero(), S(0.01), po);
+    plant.step(s, po.torque, S(0), S(0.01), 10);
+    (void)lagrange::acceleration(plant.params().robot, plant.params().friction, s[2],
+                                 Vec2<S>(s.template tail<2>()), po.torque);
+    (void)newton_euler::acceleration(plant.params().robot, plant.params().friction,
+                                     Vec2<S>(s.template tail<2>()), po.torque);
+  }
+  for (int k = 0; k < 500; ++k) run.simulation().step();  // the whole loop with its log
+  EXPECT_EQ(guard.allocations(), 0);
+}
+
+TYPED_TEST(NoAllocation, EveryControllerStepAllocatesNothing) {
+  using S = TypeParam;
+  for (const std::string& type : controller_types()) {
+    ScenarioRun<S> run(paper_scenario("circular"), type);
+    for (int k = 0; k < 10; ++k) run.simulation().step();  // warm up outside the guard
+    test::NoAllocationScope guard;
+    for (int k = 0; k < 1000; ++k) run.simulation().step();
+    EXPECT_EQ(guard.allocations(), 0) << type;
+  }
+}
+
+}  // namespace
+}  // namespace backstep
