@@ -16,32 +16,34 @@ struct Expected {
   double reach_time;            // [s]
 };
 
-// Measured with the fixed-gain controller (double): 1e-9, 2.2e-3, 2.4e-3 (the
-// sinusoid's curvature keeps a small lag), 2.7e-4 m final errors. The bounds
-// below leave a margin of about 2× (10× where the error is at round-off).
+// Measured with the fixed-gain controller in double: final errors 1.2e-10,
+// 9.9e-4 (the sinusoid's curvature keeps a small lag), 4.6e-4, 1.1e-4 m;
+// reach times 1.96, 0.63, 23.4 (the last corner), 2.53 s. The bounds leave a
+// margin of about 2×. Float's round-off floor is near 5e-5 m.
 constexpr Expected kExpected[] = {
-    {"linear", 1e-6, 1e-6, 3.0},
-    {"sinusoidal", 5e-3, 5e-3, 5.0},
-    {"rectangular", 5e-3, 0.2, 27.0},  // corners are heading jumps: steady state includes the last corner
-    {"circular", 1e-3, 1e-3, 4.0},
+    {"linear", 1e-6, 1e-6, 2.5},
+    {"sinusoidal", 2e-3, 2e-3, 1.5},
+    {"rectangular", 1e-3, 0.1, 26.0},  // corners are heading jumps: the last one falls in the steady window
+    {"circular", 3e-4, 3e-4, 3.5},
 };
 
 TYPED_TEST(ClosedLoop, FixedGainsConvergeOnThePaperScenarios) {
   using S = TypeParam;
+  const double floor = std::is_same<S, float>::value ? 1e-4 : 0.0;
   for (const Expected& ex : kExpected) {
-    ScenarioRun<S> run(paper_scenario(ex.name), "fixed");
+    const ScenarioConfig config = paper_scenario(ex.name);
+    ScenarioRun<S> run(config, "fixed");
     EXPECT_EQ(run.simulation().run(), 0) << ex.name;
     const auto& last = run.simulation().log().back();
     const double final_err = std::hypot(double(last.e_x), double(last.e_y));
     const Metrics m = run.simulation().metrics();
     std::printf("%-12s final %.3e m, steady RMS %.3e m, reach %.2f s, IAE %.4f m s, max |tau| %.3f N m\n", ex.name,
                 final_err, m.position_steady_rms, m.reach_time, m.position_iae, m.torque_max);
-    const double slack = std::is_same<S, float>::value ? 10 : 1;  // float: round-off floor near 1e-5
-    EXPECT_LT(final_err, std::max(ex.final_position_error, 2e-5 * (slack - 1)) * 1.0) << ex.name;
-    EXPECT_LT(m.position_steady_rms, std::max(ex.steady_rms, 2e-5 * (slack - 1))) << ex.name;
+    EXPECT_LT(final_err, std::max(ex.final_position_error, floor)) << ex.name;
+    EXPECT_LT(m.position_steady_rms, std::max(ex.steady_rms, floor)) << ex.name;
     EXPECT_LT(m.reach_time, ex.reach_time) << ex.name;
     EXPECT_LT(std::abs(double(last.e_theta)), 0.01) << ex.name;
-    EXPECT_LE(m.torque_max, 5.0 + 1e-9) << ex.name;
+    EXPECT_LE(m.torque_max, config.controller.backstepping.wheel_pd.torque_max + 1e-9) << ex.name;
   }
 }
 

@@ -35,8 +35,8 @@ template <class Scalar>
 struct VelocityLimits {
   Scalar v_max = Scalar(1.5);        ///< |v_c| [m/s]
   Scalar omega_max = Scalar(4);      ///< |ω_c| [rad/s]
-  Scalar accel_max = Scalar(3);      ///< |v̇_c| [m/s²]
-  Scalar alpha_max = Scalar(12);     ///< |ω̇_c| [rad/s²]
+  Scalar accel_max = Scalar(5);      ///< |v̇_c| [m/s²]
+  Scalar alpha_max = Scalar(30);     ///< |ω̇_c| [rad/s²]
 
   ParamError validate() const noexcept {
     const auto pos_or_inf = [](const char* key, Scalar v) -> ParamError {

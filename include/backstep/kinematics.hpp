@@ -85,6 +85,32 @@ Vec3<Scalar> integrate_arc(const Vec3<Scalar>& pose, const Vec2<Scalar>& body_ve
                       wrap_angle(th + dtheta));
 }
 
+/// ∂/∂[v, ω] of the arc step `integrate_arc` over dt, expressed in the
+/// robot frame at its start: the columns of T_e(θ) ∂q(t+dt)/∂[v, ω]. With
+/// φ = ω dt: Δx = v dt sin φ/φ, Δy = v dt (1 − cos φ)/φ, Δθ = φ.
+template <class Scalar>
+Mat32<Scalar> arc_sensitivity(const Vec2<Scalar>& body_velocity, Scalar dt) noexcept {
+  const Scalar v = body_velocity[0], phi = body_velocity[1] * dt;
+  const Scalar small = std::is_same<Scalar, float>::value ? Scalar(2e-2) : Scalar(1e-3);
+  Scalar a, b, c, d;  // sinφ/φ, (1−cosφ)/φ, (φcosφ − sinφ)/φ², (φ sinφ − 1 + cosφ)/φ²
+  if (std::abs(phi) < small) {
+    const Scalar p2 = phi * phi;
+    a = Scalar(1) - p2 / Scalar(6);
+    b = phi / Scalar(2) - phi * p2 / Scalar(24);
+    c = -phi / Scalar(3) + phi * p2 / Scalar(30);
+    d = Scalar(0.5) - p2 / Scalar(8);
+  } else {
+    const Scalar sn = std::sin(phi), cs = std::cos(phi);
+    a = sn / phi;
+    b = (Scalar(1) - cs) / phi;
+    c = (phi * cs - sn) / (phi * phi);
+    d = (phi * sn - Scalar(1) + cs) / (phi * phi);
+  }
+  Mat32<Scalar> G;
+  G << dt * a, v * dt * dt * c, dt * b, v * dt * dt * d, Scalar(0), dt;
+  return G;
+}
+
 /// Pose error in the robot frame, e_p = T_e(θ) (q_r − q), heading wrapped (eq. 11).
 template <class Scalar>
 Vec3<Scalar> tracking_error(const Vec3<Scalar>& reference, const Vec3<Scalar>& pose) noexcept {

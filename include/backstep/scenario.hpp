@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "backstep/adaptive_controller.hpp"
 #include "backstep/controller.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
@@ -44,11 +45,12 @@ struct TrajectoryConfig {
 struct ControllerConfig {
   std::string type = "fixed";
   BacksteppingParams<double> backstepping;  ///< gains, limits, wheel PD (geometry from the nominal robot)
+  GainTunerParams<double> adaptive;          ///< the gain tuner of the adaptive controllers
 };
 
 /// The controller names the library knows, for help texts and errors.
 inline const std::vector<std::string>& controller_types() {
-  static const std::vector<std::string> names = {"fixed"};
+  static const std::vector<std::string> names = {"fixed", "adaptive-exact"};
   return names;
 }
 
@@ -148,6 +150,22 @@ BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   return p;
 }
 
+template <class Scalar>
+GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
+  const GainTunerParams<double>& a = s.controller.adaptive;
+  GainTunerParams<Scalar> p;
+  p.cost_weights = a.cost_weights.cast<Scalar>();
+  p.learning_rate = a.learning_rate.cast<Scalar>();
+  p.adapt = a.adapt;
+  p.k_min = a.k_min.cast<Scalar>();
+  p.k_max = a.k_max.cast<Scalar>();
+  p.gradient = a.gradient;
+  p.gradient_scale = Scalar(a.gradient_scale);
+  p.leakage = Scalar(a.leakage);
+  p.min_damping = Scalar(a.min_damping);
+  return p;
+}
+
 /// The controller `type` names, built for this scenario (`type` overrides
 /// the scenario's own when not empty). Throws std::invalid_argument for an
 /// unknown name.
@@ -155,6 +173,10 @@ template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, const std::string& type = "") {
   const std::string& t = type.empty() ? s.controller.type : type;
   if (t == "fixed") return std::make_unique<FixedGainController<Scalar>>(backstepping_params<Scalar>(s));
+  if (t == "adaptive-exact") {
+    const AdaptiveParams<Scalar> p{backstepping_params<Scalar>(s), tuner_params<Scalar>(s)};
+    return std::make_unique<AdaptiveExactController<Scalar>>(p, KinematicSensitivity<Scalar>{}, "adaptive-exact");
+  }
   std::string known;
   for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("controller.type = " + t + ": expected one of " + known);

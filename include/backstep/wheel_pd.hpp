@@ -15,10 +15,10 @@ namespace backstep {
 
 template <class Scalar>
 struct WheelPdParams {
-  Vec2<Scalar> kp = Vec2<Scalar>::Constant(Scalar(2));     ///< K_PR, K_PL [N m s/rad]
+  Vec2<Scalar> kp = Vec2<Scalar>::Constant(Scalar(5));     ///< K_PR, K_PL [N m s/rad]
   Vec2<Scalar> kd = Vec2<Scalar>::Constant(Scalar(0.02));  ///< K_DR, K_DL [N m s²/rad]
   Scalar derivative_filter = Scalar(0.02);  ///< T_f [s], first-order filter on ė_c (0 = unfiltered)
-  Scalar torque_max = Scalar(5);            ///< per-wheel |τ| limit [N m]
+  Scalar torque_max = Scalar(10);           ///< per-wheel |τ| limit [N m]
   bool curvature_keeping = true;            ///< scale both torques together when one saturates
 
   ParamError validate() const noexcept {

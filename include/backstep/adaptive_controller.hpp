@@ -1,0 +1,122 @@
+// Floor 4: the paper's NN-based adaptive back-stepping controller and its
+// exact-Jacobian twin: Kanayama + wheel PD whose gains a GainTuner adapts
+// every period, with the sensitivity G = T_e ∂q/∂v_c from a `Source`:
+//
+//   KinematicSensitivity  the model's equations (perfect velocity tracking
+//                         over one period)               -> "adaptive-exact"
+//   DirectModel<…>        a network that learns the robot online
+//                         (direct_model.hpp)             -> "adaptive-nn"
+//
+// A Source provides
+//   void reset() noexcept;
+//   Status observe(const PlantState&, Scalar dt) noexcept;  // learn from the period that just ended
+//   Mat32 sensitivity(Scalar dt) const noexcept;            // G in the frame of the start of that period
+//   void record_command(const Vec2& command, const PlantState&) noexcept;  // the input of the next period
+//
+// Order within step k: the source learns from period k−1 → G; the tuner
+// moves the gains with e_k, G and period k−1's ∂v_c/∂α; the core computes
+// the command and torque of period k with the new gains.
+#pragma once
+
+#include "backstep/controller.hpp"
+#include "backstep/gain_tuner.hpp"
+
+namespace backstep {
+
+/// G from the equations of motion under perfect velocity tracking: the
+/// robot moves on the arc of the last command for one period, so G is that
+/// arc's exact Jacobian (MATH.md's T [[1,0],[0,0],[0,1]] to first order).
+template <class Scalar>
+class KinematicSensitivity {
+ public:
+  void reset() noexcept { command_.setZero(); }
+  Status observe(const PlantState<Scalar>&, Scalar) noexcept { return Status::ok; }
+  Mat32<Scalar> sensitivity(Scalar dt) const noexcept { return arc_sensitivity(command_, dt); }
+  void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>&) noexcept { command_ = command; }
+
+ private:
+  Vec2<Scalar> command_ = Vec2<Scalar>::Zero();
+};
+
+template <class Scalar>
+struct AdaptiveParams {
+  BacksteppingParams<Scalar> backstepping;
+  GainTunerParams<Scalar> tuner;
+
+  ParamError validate() const noexcept {
+    ParamError e = backstepping.validate();
+    if (!e.ok()) return e;
+    return tuner.validate();
+  }
+};
+
+template <class Scalar, class Source>
+class AdaptiveBacksteppingController final : public Controller<Scalar> {
+ public:
+  AdaptiveBacksteppingController(const AdaptiveParams<Scalar>& p, Source source, const char* name)
+      : core_((throw_if_invalid(p.validate()), p.backstepping)),
+        tuner_(p.tuner, p.backstepping.gains),
+        source_(std::move(source)),
+        name_(name) {}
+
+  Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
+              ControlOutput<Scalar>& out) noexcept override {
+    // Validate everything first: a fault must leave gains and weights alone.
+    if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
+    if (!all_finite(measured) || !all_finite(ref.pose) || !is_finite(ref.v) || !is_finite(ref.omega))
+      return fail(out, Status::fault_invalid_input);
+    const Vec3<Scalar> e = tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>()));
+    Status s = Status::ok;
+    if (has_previous_) {
+      s |= source_.observe(measured, dt);
+      // G is in the frame of the previous heading; the error in the current one.
+      const Mat32<Scalar> G = rotate_sensitivity(source_.sensitivity(dt), wrap_angle(measured[2] - previous_heading_));
+      const Status st = tuner_.step(e, G, previous_dvc_dalpha_, dt);
+      if (!is_fault(st)) s |= st;
+    }
+    const Status sc = core_.step(ref, measured, tuner_.gains(), dt, out);
+    if (is_fault(sc)) return fail(out, sc);
+    // ∂v_c/∂α of this period's command: zero where a limit clipped it.
+    previous_dvc_dalpha_ = command_gain_sensitivity(e, ref.v);
+    const KanayamaOutput<Scalar>& k = core_.kinematic_output();
+    for (int i = 0; i < 2; ++i)
+      if (k.command[i] != k.unlimited[i]) previous_dvc_dalpha_.row(i).setZero();
+    source_.record_command(out.command, measured);
+    previous_heading_ = measured[2];
+    has_previous_ = true;
+    return s | sc;
+  }
+
+  void reset(const PlantState<Scalar>& measured) noexcept override {
+    core_.reset(measured);
+    tuner_.reset(core_.params().gains);
+    source_.reset();
+    has_previous_ = false;
+    previous_dvc_dalpha_.setZero();
+  }
+
+  const char* name() const noexcept override { return name_; }
+  const GainTuner<Scalar>& tuner() const noexcept { return tuner_; }
+  const Source& source() const noexcept { return source_; }
+  Source& source() noexcept { return source_; }
+  const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
+
+ private:
+  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept {
+    out.torque.setZero();
+    return s;
+  }
+
+  BacksteppingCore<Scalar> core_;
+  GainTuner<Scalar> tuner_;
+  Source source_;
+  const char* name_;
+  Mat23<Scalar> previous_dvc_dalpha_ = Mat23<Scalar>::Zero();
+  Scalar previous_heading_ = Scalar(0);
+  bool has_previous_ = false;
+};
+
+template <class Scalar>
+using AdaptiveExactController = AdaptiveBacksteppingController<Scalar, KinematicSensitivity<Scalar>>;
+
+}  // namespace backstep

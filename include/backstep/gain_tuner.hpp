@@ -1,0 +1,192 @@
+// Floor 3: online gradient-descent tuning of Kanayama's gains (paper eqs.
+// 18–36 as corrected in MATH.md "Adaptive gain tuning").
+//
+// Cost J = ½ e_pᵀ Γ e_p, gains α = [K_x, K_y, K_θ]. The error measured at
+// step k responds to the gains through the command of step k−1:
+//
+//   ∂e_p/∂α = (−G + d e₃ᵀ G) ∂v_c/∂α,   G = T_e(θ_k) ∂q_k/∂v_c,k−1   (3×2)
+//   d = [e_y, −e_x, 0]ᵀ  (the ∂T_e/∂θ term; zero in the paper's simplified form)
+//   ∂v_c/∂α = [[e_x, 0, 0], [0, v_r e_y, v_r sin e_θ]]   (rows zeroed where a limit clipped)
+//   ∂J/∂α = e_pᵀ Γ ∂e_p/∂α
+//
+// G comes from the model's equations (`kinematic_sensitivity`) or from a
+// network that learned the robot (direct_model.hpp). The update is
+//
+//   α ← clip(α − m ⊙ (η ⊙ ∂J/∂α / (1 + ‖∂J/∂α‖/g₀) + σ dt (α − α₀)), K_min, K_max)
+//
+// with per-gain rates η, the adapted-gain mask m, a soft normalisation of
+// the gradient (g₀; off when 0), leakage σ towards the initial gains α₀ and
+// a projection that keeps every gain positive (Kanayama's stability needs it).
+#pragma once
+
+#include "backstep/kanayama.hpp"
+
+namespace backstep {
+
+enum class GradientForm : std::uint8_t {
+  paper,  ///< −e_pᵀ Γ T_e Jac_v ∂v_c/∂α (paper eq. 27, with Γ placed correctly)
+  full,   ///< plus the ∂T_e/∂θ term (MATH.md); the default
+};
+
+template <class Scalar>
+struct GainTunerParams {
+  Vec3<Scalar> cost_weights = Vec3<Scalar>(Scalar(1), Scalar(50), Scalar(1));  ///< γx, γy, γθ
+  /// η per gain: the step is ΔK = −η ∂J/∂K each control period (paper eqs.
+  /// 34–36). G scales with T, so a rate suits one control period.
+  Vec3<Scalar> learning_rate = Vec3<Scalar>(Scalar(0), Scalar(200), Scalar(20));
+  /// Which gains adapt: K_x is frozen by default, as in the paper (it only grows).
+  Eigen::Matrix<bool, 3, 1> adapt = Eigen::Matrix<bool, 3, 1>(false, true, true);
+  Vec3<Scalar> k_min = Vec3<Scalar>(Scalar(0.1), Scalar(1), Scalar(0.5));   ///< > 0
+  Vec3<Scalar> k_max = Vec3<Scalar>(Scalar(10), Scalar(400), Scalar(80));
+  GradientForm gradient = GradientForm::full;
+  /// g₀: gradients much larger than this are scaled towards a step of η g₀;
+  /// keeps a learning rate that suits small errors from exploding on the
+  /// large initial error. 0 disables normalisation.
+  Scalar gradient_scale = Scalar(0);
+  /// σ [1/s]: pull towards the initial gains, so gains do not drift when the
+  /// error carries no information (σ-modification). 0 disables.
+  Scalar leakage = Scalar(0);
+  /// ζ_min: keep the lateral error mode s² + v_r K_θ s + v_r² K_y damped,
+  /// ζ = K_θ / (2 √K_y) ≥ ζ_min, by raising K_θ (or, when K_θ is frozen,
+  /// capping K_y). The one-step cost rewards a stiffer lateral loop without
+  /// seeing its oscillation; this projection is what stops that. 0 disables.
+  Scalar min_damping = Scalar(1);
+
+  ParamError validate() const noexcept {
+    ParamError e;
+    const char* gk[3] = {"controller.adaptive.cost_weights[0]", "controller.adaptive.cost_weights[1]",
+                         "controller.adaptive.cost_weights[2]"};
+    const char* lr[3] = {"controller.adaptive.learning_rate.k_x", "controller.adaptive.learning_rate.k_y",
+                         "controller.adaptive.learning_rate.k_theta"};
+    const char* lo[3] = {"controller.adaptive.k_min.k_x", "controller.adaptive.k_min.k_y",
+                         "controller.adaptive.k_min.k_theta"};
+    const char* hi[3] = {"controller.adaptive.k_max.k_x", "controller.adaptive.k_max.k_y",
+                         "controller.adaptive.k_max.k_theta"};
+    for (int i = 0; i < 3; ++i) {
+      if (!(e = check_nonnegative(gk[i], cost_weights[i])).ok()) return e;
+      if (!(e = check_nonnegative(lr[i], learning_rate[i])).ok()) return e;
+      if (!(e = check_positive(lo[i], k_min[i])).ok()) return e;
+      if (!std::isfinite(k_max[i]) || !(k_max[i] > k_min[i]))
+        return {hi[i], double(k_max[i]), "a finite value > the matching k_min"};
+    }
+    if (!(e = check_nonnegative("controller.adaptive.gradient_scale", gradient_scale)).ok()) return e;
+    if (!(e = check_nonnegative("controller.adaptive.min_damping", min_damping)).ok()) return e;
+    if (min_damping > Scalar(5)) return {"controller.adaptive.min_damping", double(min_damping), "in [0, 5]"};
+    return check_nonnegative("controller.adaptive.leakage", leakage);
+  }
+};
+
+/// G for perfect velocity tracking over one period T (MATH.md): the robot
+/// moves at [v_c, ω_c] for T, so T_e ∂q/∂v_c = T [[1,0],[0,0],[0,1]] in the
+/// frame of the heading at the start of the period.
+template <class Scalar>
+Mat32<Scalar> kinematic_sensitivity(Scalar period) noexcept {
+  Mat32<Scalar> G;
+  G << period, Scalar(0), Scalar(0), Scalar(0), Scalar(0), period;
+  return G;
+}
+
+/// Re-express G (robot frame at the start of a period) in the frame of the
+/// heading at its end, Δθ later: the error is measured in that frame.
+template <class Scalar>
+Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, Scalar heading_change) noexcept {
+  const Scalar c = std::cos(heading_change), s = std::sin(heading_change);
+  Mat32<Scalar> out;
+  out.row(0) = c * G.row(0) + s * G.row(1);
+  out.row(1) = -s * G.row(0) + c * G.row(1);
+  out.row(2) = G.row(2);
+  return out;
+}
+
+/// ∂v_c/∂α of Kanayama's law (paper eq. 25, "v_r sine θ" read as v_r sin e_θ).
+template <class Scalar>
+Mat23<Scalar> command_gain_sensitivity(const Vec3<Scalar>& e, Scalar v_r) noexcept {
+  Mat23<Scalar> D;
+  D << e[0], Scalar(0), Scalar(0), Scalar(0), v_r * e[1], v_r * std::sin(e[2]);
+  return D;
+}
+
+/// ∂J/∂α for error e (measured now), sensitivity G and the previous
+/// command's ∂v_c/∂α. Real-time safe.
+template <class Scalar>
+Vec3<Scalar> cost_gradient(const Vec3<Scalar>& e, const Mat32<Scalar>& G, const Mat23<Scalar>& dvc_dalpha,
+                           const Vec3<Scalar>& cost_weights, GradientForm form) noexcept {
+  Mat32<Scalar> de_dvc = -G;
+  if (form == GradientForm::full) {
+    const Vec3<Scalar> d(e[1], -e[0], Scalar(0));  // ∂T_e/∂θ (q_r − q)
+    de_dvc += d * G.row(2);
+  }
+  const Eigen::Matrix<Scalar, 1, 3> weighted = e.cwiseProduct(cost_weights).transpose();
+  return (weighted * de_dvc * dvc_dalpha).transpose();
+}
+
+template <class Scalar>
+class GainTuner {
+ public:
+  explicit GainTuner(const GainTunerParams<Scalar>& params = {},
+                     const KanayamaGains<Scalar>& initial = KanayamaGains<Scalar>{})
+      : p_((throw_if_invalid(params.validate()), params)) {
+    throw_if_invalid(initial.validate());
+    for (int i = 0; i < 3; ++i)
+      if (initial.vector()[i] < p_.k_min[i] || initial.vector()[i] > p_.k_max[i])
+        throw_if_invalid({i == 0 ? "controller.gains.k_x" : i == 1 ? "controller.gains.k_y" : "controller.gains.k_theta",
+                          double(initial.vector()[i]), "within [controller.adaptive.k_min, controller.adaptive.k_max]"});
+    reset(initial);
+  }
+
+  void reset(const KanayamaGains<Scalar>& initial) noexcept {
+    nominal_ = initial.vector();
+    gains_ = nominal_;
+    gradient_.setZero();
+  }
+
+  /// One adaptation step from the error measured now, the sensitivity G of
+  /// that error to the previous command, and that command's ∂v_c/∂α.
+  /// Real-time safe. On a fault the gains are unchanged.
+  Status step(const Vec3<Scalar>& error, const Mat32<Scalar>& G, const Mat23<Scalar>& dvc_dalpha, Scalar dt) noexcept {
+    if (!valid_dt(dt)) return Status::fault_invalid_dt;
+    if (!all_finite(error) || !all_finite(G) || !all_finite(dvc_dalpha)) return Status::fault_invalid_input;
+    Vec3<Scalar> g = cost_gradient(error, G, dvc_dalpha, p_.cost_weights, p_.gradient);
+    if (!all_finite(g)) return Status::fault_invalid_input;
+    gradient_ = g;
+    if (p_.gradient_scale > Scalar(0)) g /= (Scalar(1) + g.norm() / p_.gradient_scale);
+    const Vec3<Scalar> step = p_.learning_rate.cwiseProduct(g) + (p_.leakage * dt) * (gains_ - nominal_);
+    Status s = Status::ok;
+    for (int i = 0; i < 3; ++i) {
+      if (!p_.adapt[i]) continue;
+      const Scalar next = gains_[i] - step[i];
+      const Scalar clipped = std::min(std::max(next, p_.k_min[i]), p_.k_max[i]);
+      if (clipped != next) s |= Status::gains_clipped;
+      gains_[i] = clipped;
+    }
+    if (p_.min_damping > Scalar(0)) s |= project_damping();
+    return s;
+  }
+
+  KanayamaGains<Scalar> gains() const noexcept { return KanayamaGains<Scalar>::from_vector(gains_); }
+  const Vec3<Scalar>& gain_vector() const noexcept { return gains_; }
+  /// ∂J/∂α of the last valid step (before normalisation).
+  const Vec3<Scalar>& last_gradient() const noexcept { return gradient_; }
+  const GainTunerParams<Scalar>& params() const noexcept { return p_; }
+
+ private:
+  // K_θ ≥ 2 ζ_min √K_y within the box bounds.
+  Status project_damping() noexcept {
+    const Scalar need = Scalar(2) * p_.min_damping * std::sqrt(gains_[1]);
+    if (gains_[2] >= need) return Status::ok;
+    if (p_.adapt[2]) {
+      gains_[2] = std::min(need, p_.k_max[2]);
+      if (gains_[2] >= need) return Status::gains_clipped;
+    }
+    if (p_.adapt[1]) {
+      const Scalar r = gains_[2] / (Scalar(2) * p_.min_damping);
+      gains_[1] = std::max(std::min(gains_[1], r * r), p_.k_min[1]);
+    }
+    return Status::gains_clipped;
+  }
+
+  GainTunerParams<Scalar> p_;
+  Vec3<Scalar> nominal_ = Vec3<Scalar>::Zero(), gains_ = Vec3<Scalar>::Zero(), gradient_ = Vec3<Scalar>::Zero();
+};
+
+}  // namespace backstep
