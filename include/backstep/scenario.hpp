@@ -10,6 +10,8 @@
 
 #include "backstep/adaptive_controller.hpp"
 #include "backstep/controller.hpp"
+#include "backstep/direct_model.hpp"
+#include "backstep/identification.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
 
@@ -46,11 +48,20 @@ struct ControllerConfig {
   std::string type = "fixed";
   BacksteppingParams<double> backstepping;  ///< gains, limits, wheel PD (geometry from the nominal robot)
   GainTunerParams<double> adaptive;          ///< the gain tuner of the adaptive controllers
+  DirectModelParams<double> direct_model;    ///< the network of adaptive-nn
+  /// adaptive-nn's learning rates; its G is the plant's true one-period
+  /// response, much smaller than the perfect-tracking G of adaptive-exact.
+  Vec3<double> nn_learning_rate = Vec3<double>(0, 1000, 100);
+  /// Start weights in SigmoidNet's text format (src/ reads them from the
+  /// file named by controller.direct_model.weights). Empty: pre-train.
+  std::string direct_model_weights_text;
+  bool pretrain = true;                      ///< identify on the plant at construction when no weights are given
+  ExcitationParams<double> excitation;       ///< the identification run
 };
 
 /// The controller names the library knows, for help texts and errors.
 inline const std::vector<std::string>& controller_types() {
-  static const std::vector<std::string> names = {"fixed", "adaptive-exact"};
+  static const std::vector<std::string> names = {"fixed", "adaptive-exact", "adaptive-nn"};
   return names;
 }
 
@@ -166,6 +177,53 @@ GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   return p;
 }
 
+template <class Scalar>
+DirectModelParams<Scalar> direct_model_params(const ScenarioConfig& s) {
+  const DirectModelParams<double>& d = s.controller.direct_model;
+  DirectModelParams<Scalar> p;
+  p.seed = d.seed;
+  p.init_scale = Scalar(d.init_scale);
+  p.training = {Scalar(d.training.learning_rate), Scalar(d.training.momentum), Scalar(d.training.weight_decay),
+                Scalar(d.training.gradient_clip)};
+  p.speed_scale = Scalar(d.speed_scale);
+  p.turn_scale = Scalar(d.turn_scale);
+  p.online = d.online;
+  p.warmup_periods = d.warmup_periods;
+  return p;
+}
+
+template <class Scalar>
+ExcitationParams<Scalar> excitation_params(const ScenarioConfig& s) {
+  const ExcitationParams<double>& e = s.controller.excitation;
+  return {Scalar(e.duration), Scalar(e.speed_amplitude), Scalar(e.turn_amplitude), Scalar(e.hold_min),
+          Scalar(e.hold_max), e.seed, e.epochs, Scalar(e.learning_rate)};
+}
+
+/// The direct model of a scenario: from the given weights, else trained on
+/// an identification run of the scenario's plant (the robot it will drive),
+/// else (pretrain off) from its random initial weights.
+template <class Scalar>
+DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationReport* report = nullptr) {
+  DirectModel<Scalar> model(direct_model_params<Scalar>(s));
+  if (!s.controller.direct_model_weights_text.empty()) {
+    typename DirectModel<Scalar>::Net net = model.net();
+    std::string error;
+    if (!net.from_text(s.controller.direct_model_weights_text, &error))
+      throw std::invalid_argument("controller.direct_model.weights: " + error);
+    model.set_initial_weights(net);
+  } else if (s.controller.pretrain) {
+    const Plant<Scalar> plant(plant_params<Scalar>(s));
+    const BacksteppingParams<Scalar> b = backstepping_params<Scalar>(s);
+    const IdentificationReport r = identify(plant, b.wheel_pd, b.geometry, Scalar(s.control_period), s.substeps, model,
+                                            excitation_params<Scalar>(s));
+    if (report) *report = r;
+  }
+  return model;
+}
+
+template <class Scalar>
+using AdaptiveNnController = AdaptiveBacksteppingController<Scalar, DirectModel<Scalar>>;
+
 /// The controller `type` names, built for this scenario (`type` overrides
 /// the scenario's own when not empty). Throws std::invalid_argument for an
 /// unknown name.
@@ -176,6 +234,11 @@ std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, con
   if (t == "adaptive-exact") {
     const AdaptiveParams<Scalar> p{backstepping_params<Scalar>(s), tuner_params<Scalar>(s)};
     return std::make_unique<AdaptiveExactController<Scalar>>(p, KinematicSensitivity<Scalar>{}, "adaptive-exact");
+  }
+  if (t == "adaptive-nn") {
+    AdaptiveParams<Scalar> p{backstepping_params<Scalar>(s), tuner_params<Scalar>(s)};
+    p.tuner.learning_rate = s.controller.nn_learning_rate.cast<Scalar>();
+    return std::make_unique<AdaptiveNnController<Scalar>>(p, make_direct_model<Scalar>(s), "adaptive-nn");
   }
   std::string known;
   for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;

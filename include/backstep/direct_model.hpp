@@ -1,0 +1,160 @@
+// Floor 3: the direct model, a SigmoidNet that learns the robot online
+// (paper section V, MATH.md "Two-layer sigmoid network") and provides the
+// sensitivity G = T_e ∂q/∂v_c for the gain tuner from its analytic Jacobian.
+//
+// What it learns: the pose increment over one control period in the robot
+// frame at the period's start, Δq = T_e(θ_k)(q_{k+1} − q_k) (Δθ wrapped),
+// from x = [v_c, ω_c, v, ω]: the commands applied over the period and the
+// velocity measured at its start. Because T_e is already applied, G is the
+// network's Jacobian in its first two inputs, back in physical units.
+//
+// Normalisation (so every input and output is O(1)):
+//   x̃ = [v_c/v_s, ω_c/ω_s, v/v_s, ω/ω_s]
+//   ỹ = [Δx/(v_s T), Δy/(v_s ω_s T²/2), Δθ/(ω_s T)]
+// with v_s, ω_s the speed scales (default: the command limits).
+#pragma once
+
+#include "backstep/kinematics.hpp"
+#include "backstep/plant.hpp"
+#include "backstep/sigmoid_net.hpp"
+
+namespace backstep {
+
+template <class Scalar>
+struct DirectModelParams {
+  std::uint64_t seed = 1;          ///< weight initialisation
+  Scalar init_scale = Scalar(0);   ///< uniform ±scale; 0 = Xavier-like 1/√fan_in
+  TrainOptions<Scalar> training{Scalar(0.05), Scalar(0), Scalar(0), Scalar(0)};  ///< online SGD
+  Scalar speed_scale = Scalar(1.5);  ///< v_s [m/s]
+  Scalar turn_scale = Scalar(4);     ///< ω_s [rad/s]
+  bool online = true;                ///< train every period (off: a frozen, pre-trained model)
+  /// Periods before its Jacobian is used: until then the tuner holds the
+  /// gains (a random network's Jacobian would steer them anywhere).
+  int warmup_periods = 100;
+
+  ParamError validate() const noexcept {
+    ParamError e = training.validate();
+    if (!e.ok()) return {"controller.direct_model.learning_rate", e.value, e.expected};
+    if (!(e = check_nonnegative("controller.direct_model.init_scale", init_scale)).ok()) return e;
+    if (!(e = check_positive("controller.direct_model.speed_scale", speed_scale)).ok()) return e;
+    if (!(e = check_positive("controller.direct_model.turn_scale", turn_scale)).ok()) return e;
+    if (warmup_periods < 0) return {"controller.direct_model.warmup_periods", double(warmup_periods), ">= 0"};
+    return {};
+  }
+};
+
+/// A network of `Hidden` sigmoid units learning Δq online. Satisfies the
+/// Source concept of adaptive_controller.hpp.
+template <class Scalar, int Hidden = 10>
+class DirectModel {
+ public:
+  using Net = SigmoidNet<Scalar, 4, Hidden, 3, OutputKind::linear>;
+
+  explicit DirectModel(const DirectModelParams<Scalar>& p = {})
+      : p_((throw_if_invalid(p.validate()), p)), net_(p.training) {
+    initial_ = net_;
+    reset_weights();
+  }
+
+  /// Start from given weights (e.g. `backstep identify`'s); reset() returns to them.
+  /// Not real-time safe. The weights are taken, the training options stay this model's.
+  void set_initial_weights(const Net& net) {
+    initial_ = net;
+    initial_.set_train_options(p_.training);
+    initial_.reset_momentum();
+    net_ = initial_;
+    trained_ = p_.warmup_periods;  // a pre-trained model needs no warm-up
+    pretrained_ = true;
+  }
+
+  /// Back to the initial weights. Real-time safe.
+  void reset() noexcept {
+    net_ = initial_;
+    has_input_ = false;
+    have_jacobian_ = false;
+    trained_ = pretrained_ ? p_.warmup_periods : 0;
+    last_error_ = Scalar(0);
+  }
+
+  /// The input x̃ of the period that starts now. Real-time safe.
+  void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>& measured) noexcept {
+    input_ << command[0] / p_.speed_scale, command[1] / p_.turn_scale, measured[3] / p_.speed_scale,
+        measured[4] / p_.turn_scale;
+    start_pose_ = measured.template head<3>();
+    has_input_ = true;
+  }
+
+  /// The period that started at the last record_command() ended with
+  /// `measured`: predict, compute the Jacobian there, then learn the actual
+  /// increment. Real-time safe; a fault leaves the weights unchanged.
+  Status observe(const PlantState<Scalar>& measured, Scalar dt) noexcept {
+    if (!has_input_) return Status::ok;
+    if (!valid_dt(dt)) return Status::fault_invalid_dt;
+    const typename Net::Output target = normalised_increment(start_pose_, measured.template head<3>(), dt);
+    if (!all_finite(target)) return Status::fault_invalid_input;
+    Status s = net_.forward(input_);
+    if (is_fault(s)) return s;
+    last_error_ = (net_.output() - target).norm();
+    s = net_.template jacobian_columns<0, 2>(jacobian_);
+    have_jacobian_ = !is_fault(s);
+    if (p_.online) {
+      const Status st = net_.train(target);
+      if (!is_fault(st)) ++trained_;
+    }
+    return Status::ok;
+  }
+
+  /// G = T_e ∂Δq/∂[v_c, ω_c] in physical units; zero (no adaptation) during
+  /// the warm-up. Real-time safe.
+  Mat32<Scalar> sensitivity(Scalar dt) const noexcept {
+    if (!have_jacobian_ || trained_ < p_.warmup_periods) return Mat32<Scalar>::Zero();
+    const Vec3<Scalar> out_scale = output_scale(dt);
+    const Vec2<Scalar> in_scale(Scalar(1) / p_.speed_scale, Scalar(1) / p_.turn_scale);
+    return out_scale.asDiagonal() * jacobian_ * in_scale.asDiagonal();
+  }
+
+  /// Predicted Δq (physical units) for commands and measured velocity.
+  /// Real-time safe (uses the network's activation buffers).
+  Vec3<Scalar> predict(const Vec2<Scalar>& command, const Vec2<Scalar>& velocity, Scalar dt) noexcept {
+    typename Net::Input x;
+    x << command[0] / p_.speed_scale, command[1] / p_.turn_scale, velocity[0] / p_.speed_scale,
+        velocity[1] / p_.turn_scale;
+    net_.forward(x);
+    return output_scale(dt).cwiseProduct(net_.output());
+  }
+
+  /// ỹ, the normalised target for the motion from `from` to `to` over dt.
+  typename Net::Output normalised_increment(const Vec3<Scalar>& from, const Vec3<Scalar>& to, Scalar dt) const noexcept {
+    Vec3<Scalar> d = tracking_error(to, from);  // T_e(θ_from)(to − from), Δθ wrapped
+    return d.cwiseQuotient(output_scale(dt));
+  }
+
+  Vec3<Scalar> output_scale(Scalar dt) const noexcept {
+    return Vec3<Scalar>(p_.speed_scale * dt, p_.speed_scale * p_.turn_scale * dt * dt / Scalar(2), p_.turn_scale * dt);
+  }
+
+  /// ‖ỹ − target‖ of the last observed period (normalised units).
+  Scalar last_prediction_error() const noexcept { return last_error_; }
+  int trained_periods() const noexcept { return trained_; }
+  const Net& net() const noexcept { return net_; }
+  Net& net() noexcept { return net_; }
+  const DirectModelParams<Scalar>& params() const noexcept { return p_; }
+
+ private:
+  void reset_weights() {
+    net_.initialize(p_.seed, p_.init_scale);
+    initial_ = net_;
+  }
+
+  DirectModelParams<Scalar> p_;
+  Net net_;
+  Net initial_;
+  typename Net::Input input_ = Net::Input::Zero();
+  Vec3<Scalar> start_pose_ = Vec3<Scalar>::Zero();
+  Eigen::Matrix<Scalar, 3, 2> jacobian_ = Eigen::Matrix<Scalar, 3, 2>::Zero();
+  Scalar last_error_ = Scalar(0);
+  int trained_ = 0;
+  bool has_input_ = false, have_jacobian_ = false, pretrained_ = false;
+};
+
+}  // namespace backstep
