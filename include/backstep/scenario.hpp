@@ -246,8 +246,9 @@ std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, con
 }
 
 /// The paper's four scenarios with MATH.md's defaults ("linear",
-/// "sinusoidal", "rectangular", "circular"), plant = nominal model. The YAML
-/// files in config/scenarios/ describe the same (a test checks it).
+/// "sinusoidal", "rectangular", "circular"), plant = nominal model, and
+/// "circular_mismatch". The YAML files in config/scenarios/ describe the
+/// same (a test checks it).
 inline ScenarioConfig paper_scenario(const std::string& name) {
   ScenarioConfig s;
   s.name = name;
@@ -267,9 +268,26 @@ inline ScenarioConfig paper_scenario(const std::string& name) {
   } else if (name == "circular") {
     s.trajectory.type = T::circular;
     s.duration = 40;
+  } else if (name == "circular_mismatch") {
+    // The circle on a robot the controller does not know: viscous wheel
+    // friction, a bounded torque disturbance, mass and inertias 30 % above
+    // the nominal model.
+    s = paper_scenario("circular");
+    s.name = name;
+    s.plant.friction.viscous = 0.05;
+    s.plant.disturbance.bias << 0.3, -0.2;
+    s.plant.disturbance.amplitude << 0.5, 0.5;
+    s.plant.disturbance.frequency = 0.5;
+    s.plant.disturbance.phase << 0, 1.57;
+    RobotParams<double>& r = s.plant.robot;
+    r.chassis_mass *= 1.3;
+    r.wheel_mass *= 1.3;
+    r.chassis_inertia *= 1.3;
+    r.wheel_spin_inertia *= 1.3;
+    r.wheel_diameter_inertia *= 1.3;
   } else {
     throw std::invalid_argument("paper scenario = " + name +
-                                ": expected one of linear, sinusoidal, rectangular, circular");
+                                ": expected one of linear, sinusoidal, rectangular, circular, circular_mismatch");
   }
   return s;
 }

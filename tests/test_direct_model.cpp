@@ -1,0 +1,114 @@
+#include "test_support.hpp"
+
+#include "backstep/scenario.hpp"
+
+namespace backstep {
+namespace {
+
+// The plant's true one-period sensitivity T_e ∂Δq/∂[v_c, ω_c] with the PD
+// loop in between, by central differences, from a steady state.
+Mat32<double> true_sensitivity(const ScenarioConfig& s, const Vec2<double>& nu) {
+  const Plant<double> plant(plant_params<double>(s));
+  const BacksteppingParams<double> b = backstepping_params<double>(s);
+  Mat32<double> G;
+  for (int j = 0; j < 2; ++j) {
+    Vec3<double> d[2];
+    for (int sign = 0; sign < 2; ++sign) {
+      Vec2<double> cmd = nu;
+      cmd[j] += sign ? -1e-4 : 1e-4;
+      WheelPd<double> pd(b.wheel_pd);
+      WheelPdOutput<double> out;
+      PlantState<double> st;
+      st << 0, 0, 0, nu[0], nu[1];
+      pd.step(body_to_wheel(b.geometry, nu), body_to_wheel(b.geometry, nu), 0.01, out);  // steady history
+      pd.step(body_to_wheel(b.geometry, cmd), body_to_wheel(b.geometry, nu), 0.01, out);
+      plant.step(st, out.torque, 0.0, 0.01, 10);
+      d[sign] = tracking_error(Vec3<double>(st.head<3>()), Vec3<double>(Vec3<double>::Zero()));
+    }
+    G.col(j) = (d[0] - d[1]) / 2e-4;
+  }
+  return G;
+}
+
+TEST(DirectModel, OnlineTrainingCutsThePredictionErrorTenfold) {
+  // Closed loop on the sinusoid with adaptation off: the network learns
+  // from random weights, nothing else changes.
+  ScenarioConfig s = paper_scenario("sinusoidal");
+  s.controller.pretrain = false;
+  s.controller.nn_learning_rate.setZero();
+  ScenarioRun<double> run(s, "adaptive-nn");
+  auto& c = dynamic_cast<AdaptiveNnController<double>&>(run.controller());
+  double first = 0, last = 0;
+  const int window = 100, periods = 2000;  // 20 s
+  for (int k = 0; k < periods; ++k) {
+    run.simulation().step();
+    const double e = c.source().last_prediction_error();
+    if (k >= 1 && k <= window) first += e / window;
+    if (k >= periods - window) last += e / window;
+  }
+  std::printf("one-step prediction error (normalised): first second %.4f, last second %.5f, ratio %.1f\n", first,
+              last, first / last);
+  EXPECT_GT(first / last, 10.0);
+}
+
+TEST(DirectModel, IdentificationLearnsTheCommandSensitivity) {
+  ScenarioConfig s = paper_scenario("linear");
+  IdentificationReport r;
+  DirectModel<double> m = make_direct_model<double>(s, &r);
+  std::printf("identification: %ld samples, mse %.3g -> %.3g\n", r.samples, r.mse_initial, r.mse_final);
+  EXPECT_EQ(r.samples, 12000);
+  EXPECT_LT(r.mse_final, r.mse_initial / 50);
+  // The learned Jacobian against the plant's own, straight at 0.5 m/s.
+  const Vec2<double> nu(0.5, 0.0);
+  PlantState<double> st;
+  st << 0, 0, 0, nu[0], nu[1];
+  m.reset();
+  m.record_command(nu, st);
+  PlantState<double> next = st;
+  next[0] = 0.005;
+  m.observe(next, 0.01);
+  const Mat32<double> G = m.sensitivity(0.01), Gt = true_sensitivity(s, nu);
+  std::printf("dx/dv_c learned %.4f true %.4f, dth/dw_c learned %.4f true %.4f (x T)\n", G(0, 0) / 0.01,
+              Gt(0, 0) / 0.01, G(2, 1) / 0.01, Gt(2, 1) / 0.01);
+  EXPECT_GT(G(0, 0), 0.0);
+  EXPECT_GT(G(2, 1), 0.0);
+  // Measured: 0.15× and 0.14× of the plant's local response. The data
+  // confound it: at steady turning the Coriolis term m_c d ω² leaves a
+  // standing v_c − v with no acceleration, which a 10-unit network (and a
+  // linear least-squares fit of the same data: 0.049, 0.077) attributes
+  // partly to v. The sign and the order of magnitude are what the tuner
+  // needs; the bounds below catch a network that learned nothing or noise.
+  EXPECT_GT(G(0, 0) / Gt(0, 0), 0.08);
+  EXPECT_LT(G(0, 0) / Gt(0, 0), 1.5);
+  EXPECT_GT(G(2, 1) / Gt(2, 1), 0.08);
+  EXPECT_LT(G(2, 1) / Gt(2, 1), 1.5);
+  EXPECT_LT(std::abs(G(2, 0)), 0.5 * G(2, 1));  // cross terms small
+  EXPECT_LT(std::abs(G(0, 1)), 0.5 * G(0, 0));
+}
+
+TEST(DirectModel, NoAdaptationDuringWarmUpAndFaultsKeepTheWeights) {
+  DirectModelParams<double> p;
+  p.warmup_periods = 5;
+  DirectModel<double> m(p);
+  PlantState<double> st;
+  st << 0, 0, 0, 0.5, 0.1;
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(m.sensitivity(0.01), Mat32<double>::Zero()) << k;
+    m.record_command(Vec2<double>(0.5, 0.1), st);
+    st[0] += 0.005;
+    m.observe(st, 0.01);
+  }
+  EXPECT_NE(m.sensitivity(0.01), Mat32<double>::Zero());
+  const auto V = m.net().V();
+  const auto W = m.net().W();
+  m.record_command(Vec2<double>(0.5, 0.1), st);
+  PlantState<double> bad = st;
+  bad[1] = NAN;
+  EXPECT_TRUE(is_fault(m.observe(bad, 0.01)));
+  EXPECT_TRUE(is_fault(m.observe(st, -1.0)));
+  EXPECT_EQ(m.net().V(), V);
+  EXPECT_EQ(m.net().W(), W);
+}
+
+}  // namespace
+}  // namespace backstep
