@@ -25,11 +25,18 @@ $(BUILD)/build.ninja: CMakeLists.txt | deps
 build: deps $(BUILD)/build.ninja
 	cmake --build $(BUILD) -j $(JOBS)
 
-demo: build
+# Builds only what the demo runs (the CLI; the Python package through mk/python.mk).
+demo: deps $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS) --target backstep_cli
 	./$(BUILD)/src/backstep demo --config-dir config --out out/demo
+	$(PY) -m backstep compare config/paper.yaml --out out/paper
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
 clean:
 	rm -rf $(BUILD) out
+
+# Each area keeps its own targets in mk/<area>.mk (python, bench, reliability, ...).
+# They may add prerequisites to demo and test with `demo: target` / `test: target`.
+include $(wildcard mk/*.mk)

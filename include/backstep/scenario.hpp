@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "backstep/adaptive_controller.hpp"
+#include "backstep/computed_torque.hpp"
 #include "backstep/controller.hpp"
 #include "backstep/direct_model.hpp"
 #include "backstep/identification.hpp"
@@ -57,11 +58,14 @@ struct ControllerConfig {
   std::string direct_model_weights_text;
   bool pretrain = true;                      ///< identify on the plant at construction when no weights are given
   ExcitationParams<double> excitation;       ///< the identification run
+  ComputedTorqueLoop<double> computed_torque;       ///< K₄ and nominal friction of computed-torque
+  NnComputedTorqueLoop<double> nn_computed_torque;  ///< network, tuning law and K_w of nn-computed-torque
 };
 
 /// The controller names the library knows, for help texts and errors.
 inline const std::vector<std::string>& controller_types() {
-  static const std::vector<std::string> names = {"fixed", "adaptive-exact", "adaptive-nn"};
+  static const std::vector<std::string> names = {"fixed", "adaptive-exact", "adaptive-nn", "computed-torque",
+                                                 "nn-computed-torque"};
   return names;
 }
 
@@ -240,6 +244,13 @@ std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, con
     p.tuner.learning_rate = s.controller.nn_learning_rate.cast<Scalar>();
     return std::make_unique<AdaptiveNnController<Scalar>>(p, make_direct_model<Scalar>(s), "adaptive-nn");
   }
+  if (t == "computed-torque")
+    return std::make_unique<ComputedTorqueController<Scalar>>(ComputedTorqueParams<Scalar>::from(
+        backstepping_params<Scalar>(s), detail::cast_robot<Scalar>(s.robot),
+        s.controller.computed_torque.template cast<Scalar>()));
+  if (t == "nn-computed-torque")
+    return std::make_unique<NnComputedTorqueController<Scalar>>(NnComputedTorqueParams<Scalar>::from(
+        backstepping_params<Scalar>(s), s.controller.nn_computed_torque.template cast<Scalar>()));
   std::string known;
   for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("controller.type = " + t + ": expected one of " + known);

@@ -1,0 +1,135 @@
+#include "backstep_io/output.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace backstep::io {
+
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const noexcept { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+[[noreturn]] void io_failure(const std::string& path, int err) {
+  throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
+}
+
+File open_for_writing(const std::string& path) {
+  File f(std::fopen(path.c_str(), "wb"));
+  if (!f) io_failure(path, errno);
+  return f;
+}
+
+/// Flush, close and check: a full disk shows up here, not as a short file.
+void close_checked(File f, const std::string& path) {
+  errno = 0;
+  const bool bad = std::ferror(f.get()) != 0;
+  if (std::fclose(f.release()) != 0 || bad) io_failure(path, errno ? errno : EIO);
+}
+
+/// %.17g for double, %.9g for float: the shortest precision that always
+/// round-trips. std::to_chars with an explicit precision prints exactly what
+/// printf would, without the locale and several times faster.
+template <class Scalar>
+constexpr int kRoundTripDigits = std::is_same_v<Scalar, float> ? 9 : 17;
+
+template <class Scalar>
+void write_log(const std::string& path, const std::vector<LogRow<Scalar>>& log) {
+  File f = open_for_writing(path);
+  std::string header;
+  for (int i = 0; i < kLogColumns; ++i) {
+    if (i) header += ',';
+    header += kLogColumnNames[std::size_t(i)];
+  }
+  header += '\n';
+  if (std::fwrite(header.data(), 1, header.size(), f.get()) != header.size()) io_failure(path, errno);
+
+  // Rows are formatted into one buffer and written in large blocks.
+  constexpr std::size_t kBlock = 1 << 20;
+  constexpr std::size_t kMaxRow = std::size_t(kLogColumns) * 32;
+  std::unique_ptr<char[]> buf(new char[kBlock + kMaxRow]);
+  std::size_t used = 0;
+  for (const LogRow<Scalar>& row : log) {
+    const Scalar* v = &row.t;  // LogRow is densely packed (simulation.hpp asserts it)
+    char* p = buf.get() + used;
+    char* const end = buf.get() + kBlock + kMaxRow;
+    for (int i = 0; i < kLogColumns; ++i) {
+      if (i) *p++ = ',';
+      const auto r = std::to_chars(p, end, v[i], std::chars_format::general, kRoundTripDigits<Scalar>);
+      p = r.ptr;
+    }
+    *p++ = '\n';
+    used = std::size_t(p - buf.get());
+    if (used >= kBlock) {
+      if (std::fwrite(buf.get(), 1, used, f.get()) != used) io_failure(path, errno);
+      used = 0;
+    }
+  }
+  if (used && std::fwrite(buf.get(), 1, used, f.get()) != used) io_failure(path, errno);
+  close_checked(std::move(f), path);
+}
+
+nlohmann::ordered_json number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+}  // namespace
+
+void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log) { write_log(path, log); }
+void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log) { write_log(path, log); }
+
+std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent) {
+  using json = nlohmann::ordered_json;
+  json metrics;
+  metrics["position_iae_m_s"] = number_or_null(m.position_iae);
+  metrics["position_ise_m2_s"] = number_or_null(m.position_ise);
+  metrics["position_rms_m"] = number_or_null(m.position_rms);
+  metrics["position_max_m"] = number_or_null(m.position_max);
+  metrics["position_steady_state_rms_m"] = number_or_null(m.position_steady_rms);
+  metrics["heading_iae_rad_s"] = number_or_null(m.heading_iae);
+  metrics["heading_ise_rad2_s"] = number_or_null(m.heading_ise);
+  metrics["heading_rms_rad"] = number_or_null(m.heading_rms);
+  metrics["heading_max_rad"] = number_or_null(m.heading_max);
+  metrics["heading_steady_state_rms_rad"] = number_or_null(m.heading_steady_rms);
+  metrics["reach_time_s"] = number_or_null(m.reach_time);  // null: the error never settled
+  metrics["reach_threshold_m"] = number_or_null(m.reach_threshold);
+  metrics["angular_acceleration_integral_rad2_s3"] = number_or_null(m.angular_accel_integral);
+  metrics["linear_acceleration_integral_m2_s3"] = number_or_null(m.linear_accel_integral);
+  metrics["omega_command_total_variation_rad_s"] = number_or_null(m.omega_command_variation);
+  metrics["control_effort_n2m2_s"] = number_or_null(m.effort);
+  metrics["torque_max_n_m"] = number_or_null(m.torque_max);
+  metrics["saturated_fraction"] = number_or_null(m.saturated_fraction);
+  metrics["duration_s"] = number_or_null(m.duration);
+  metrics["samples"] = m.samples;
+
+  json j;
+  j["scenario"] = info.scenario;
+  j["controller"] = info.controller;
+  j["scalar"] = info.scalar;
+  j["control_period_s"] = number_or_null(info.control_period);
+  j["metrics"] = std::move(metrics);
+  j["faults"] = info.faults;
+  // Invalid UTF-8 in a scenario name is replaced rather than thrown on.
+  return j.dump(indent, ' ', false, json::error_handler_t::replace);
+}
+
+void write_metrics_json(const std::string& path, const Metrics& m, const RunInfo& info) {
+  const std::string text = metrics_to_json(m, info) + "\n";
+  File f = open_for_writing(path);
+  if (std::fwrite(text.data(), 1, text.size(), f.get()) != text.size()) io_failure(path, errno);
+  close_checked(std::move(f), path);
+}
+
+}  // namespace backstep::io

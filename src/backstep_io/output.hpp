@@ -1,0 +1,42 @@
+// Floor 6 (the edge): a run's results on disk. log.csv (one row per control
+// period, the columns of backstep::kLogColumnNames) and metrics.json
+// (self-explaining keys with their units). Not real-time code. The JSON
+// library stays private to output.cpp.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "backstep/metrics.hpp"
+#include "backstep/simulation.hpp"
+
+namespace backstep::io {
+
+/// Write the log as CSV: the header is kLogColumnNames joined by commas,
+/// then one row per period. Doubles are written as printf's %.17g and
+/// floats as %.9g, so every value reads back bit-exact. Buffered, formatted
+/// with std::to_chars: about 1.5 s per 10⁶ rows (450 MB). Throws
+/// std::runtime_error when the file cannot be written.
+void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log);
+void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log);
+
+/// What the metrics are of.
+struct RunInfo {
+  std::string scenario;          ///< ScenarioConfig::name
+  std::string controller;        ///< the controller's name ("fixed", ...)
+  std::string scalar = "double"; ///< "double" or "float"
+  double control_period = 0;     ///< T [s]
+  long faults = 0;               ///< periods whose controller step faulted
+};
+
+/// The metrics as JSON text:
+/// `{"scenario": ..., "controller": ..., "scalar": ..., "control_period_s": ...,
+///   "metrics": {"position_iae_m_s": ..., ..., "reach_time_s": null if never, ...},
+///   "faults": N}`. Non-finite values are null. `indent` < 0: one line.
+std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent = 2);
+
+/// metrics_to_json() into a file (with a final newline). Throws
+/// std::runtime_error when the file cannot be written.
+void write_metrics_json(const std::string& path, const Metrics& m, const RunInfo& info);
+
+}  // namespace backstep::io
