@@ -243,3 +243,27 @@ TEST_F(Cli, RuntimeFailureIsExitCodeOne) {
   EXPECT_NE(r.err.find("log.csv"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
+
+// `identify` writes the direct model's weights; adaptive-nn started from
+// them runs exactly as adaptive-nn pre-training itself on the same plant.
+TEST_F(Cli, IdentifyWritesWeightsThatAdaptiveNnStartsFrom) {
+  const std::string scenario = quote(kScenarios + "/circular_mismatch.yaml");
+  const fs::path weights = dir_ / "model" / "nn.txt";
+  const Result id = run("identify " + scenario + " --out " + quote(weights.string()));
+  ASSERT_EQ(id.code, 0) << id.err;
+  EXPECT_NE(id.out.find("12000 samples"), std::string::npos) << id.out;
+  const std::string text = read(weights);
+  EXPECT_EQ(text.rfind("backstep-sigmoidnet 1\n4 10 3 linear\n", 0), 0u) << text.substr(0, 80);
+  const std::string short_run = " --set duration=5 --controller adaptive-nn";
+  const Result a = run("run " + scenario + short_run + " --set controller.direct_model.weights=" +
+                       quote(weights.string()) + " --out " + quote((dir_ / "a").string()));
+  const Result b = run("run " + scenario + short_run + " --out " + quote((dir_ / "b").string()));
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_EQ(read(dir_ / "a" / "log.csv"), read(dir_ / "b" / "log.csv"));
+  // A damaged weights file is a configuration error naming the key.
+  std::ofstream(dir_ / "bad.txt") << "backstep-sigmoidnet 1\n4 8 3 linear\n";
+  expect_failure("run " + scenario + short_run + " --set controller.direct_model.weights=" +
+                     quote((dir_ / "bad.txt").string()) + " --out " + quote((dir_ / "c").string()),
+                 2, "controller.direct_model.weights");
+}

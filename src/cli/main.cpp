@@ -204,6 +204,29 @@ int cmd_demo(const std::string& config_dir, const std::string& out, bool use_flo
   return 0;
 }
 
+/// Pre-train adaptive-nn's direct model on an identification run of the
+/// scenario's plant and write its weights (SigmoidNet text format).
+int cmd_identify(const std::string& scenario, const std::vector<std::string>& sets, const std::string& out) {
+  ScenarioConfig cfg = backstep::io::load_scenario(scenario, sets);
+  cfg.controller.direct_model_weights_text.clear();  // identify afresh, whatever the file starts from
+  const fs::path path(out);
+  if (path.has_parent_path()) prepare_out_dir(path.parent_path().string());
+  backstep::IdentificationReport report;
+  const backstep::DirectModel<double> model = backstep::make_direct_model<double>(cfg, &report);
+  const std::string text = model.net().to_text();
+  std::FILE* f = std::fopen(out.c_str(), "wb");
+  if (!f) throw UsageError("--out " + out + ": cannot open for writing: " + std::strerror(errno));
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(out + ": write failed");
+  const auto& e = cfg.controller.excitation;
+  std::printf("%s: identified on %ld samples (%.4g s of excitation, %d epochs): one-step mse %.3g -> %.3g "
+              "(normalised); weights -> %s\n",
+              cfg.name.c_str(), report.samples, e.duration, report.epochs, report.mse_initial, report.mse_final,
+              out.c_str());
+  std::printf("use them with: --set controller.direct_model.weights=%s\n", out.c_str());
+  return 0;
+}
+
 int run_cli(int argc, char** argv) {
   const std::string controllers = join(backstep::controller_types(), ", ");
   CLI::App app{"backstep: back-stepping trajectory tracking of a differential-drive robot, simulated.\n"
@@ -253,6 +276,25 @@ int run_cli(int argc, char** argv) {
       ->type_name("DIR");
   demo->add_flag("--float", demo_float, "Simulate in single precision");
 
+  std::string id_scenario, id_out;
+  std::vector<std::string> id_sets;
+  CLI::App* identify = app.add_subcommand(
+      "identify", "Pre-train adaptive-nn's network on an identification run of the scenario's plant; write WEIGHTS");
+  identify->add_option("scenario", id_scenario, "Scenario YAML file: its plant is the robot identified")
+      ->required()
+      ->type_name("SCENARIO.yaml");
+  identify->add_option("--set", id_sets, "Override a scenario key (as for run), e.g. "
+                                         "--set controller.direct_model.pretrain.duration=300")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+  identify->add_option("--out", id_out, "Weights file to write (SigmoidNet text format)")->required()->type_name("WEIGHTS");
+  identify->footer(
+      "Excitation: the wheel PD loop alone tracks random steps of [v_c, omega_c], each held for a time drawn "
+      "uniformly from [pretrain.hold_min, pretrain.hold_max], the command uniform within +-amplitude x the "
+      "network's speed scales; then pretrain.epochs passes of SGD over the shuffled data. Keys under "
+      "controller.direct_model.pretrain (backstep keys). Start adaptive-nn from the result with "
+      "--set controller.direct_model.weights=WEIGHTS.");
+
   bool markdown = false;
   CLI::App* keys = app.add_subcommand("keys", "Print every scenario key: type, unit, default, range, meaning");
   keys->add_flag("--markdown", markdown, "As a Markdown table (the one in config/README.md)");
@@ -260,8 +302,8 @@ int run_cli(int argc, char** argv) {
   // An unknown command is a clearer error than CLI11's "subcommand required".
   if (argc > 1 && argv[1][0] != '-') {
     const std::string cmd = argv[1];
-    if (cmd != "run" && cmd != "demo" && cmd != "keys")
-      throw UsageError("unknown command '" + cmd + "'; expected run, demo or keys (see backstep --help)");
+    if (cmd != "run" && cmd != "demo" && cmd != "keys" && cmd != "identify")
+      throw UsageError("unknown command '" + cmd + "'; expected run, demo, identify or keys (see backstep --help)");
   }
   try {
     app.parse(argc, argv);
@@ -272,16 +314,17 @@ int run_cli(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
     throw UsageError(std::string(e.what()) + " (see backstep " +
-                     (run->parsed() ? "run " : demo->parsed() ? "demo " : "") + "--help)");
+                     (run->parsed() ? "run " : demo->parsed() ? "demo " : identify->parsed() ? "identify " : "") + "--help)");
   }
 
   if (run->parsed()) return cmd_run(scenario, controller, sets, out, use_float);
   if (demo->parsed()) return cmd_demo(config_dir, demo_out, demo_float);
+  if (identify->parsed()) return cmd_identify(id_scenario, id_sets, id_out);
   if (keys->parsed()) {
     std::fputs(backstep::io::format_key_table(markdown).c_str(), stdout);
     return 0;
   }
-  throw UsageError("a command is required: run, demo or keys (see backstep --help)");
+  throw UsageError("a command is required: run, demo, identify or keys (see backstep --help)");
 }
 
 }  // namespace
