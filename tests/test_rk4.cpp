@@ -65,3 +65,32 @@ TEST(Rk4, WorksForFloat) {
 
 }  // namespace
 }  // namespace backstep
+
+namespace backstep {
+namespace {
+
+// Plant::step is classical RK4 with its trigonometry shared across stages:
+// it agrees with the generic integrator to round-off, over a whole run.
+TEST(Rk4, PlantStepIsTheGenericRk4) {
+  PlantParams<double> pp;
+  pp.friction.viscous = 0.05;
+  pp.disturbance.amplitude = Vec2<double>(0.5, 0.3);
+  pp.disturbance.frequency = 1.0;
+  const Plant<double> plant(pp);
+  PlantState<double> a, b;
+  a << 0.1, -0.2, 3.0, 0.8, 4.0;  // fast turn near the ±π wrap
+  b = a;
+  for (int k = 0; k < 1000; ++k) {
+    const Vec2<double> tau(std::sin(0.01 * k), std::cos(0.013 * k));
+    const double t = 0.01 * k;
+    ASSERT_EQ(plant.step(a, tau, t, 0.01, 10), Status::ok);
+    const auto f = [&](double tt, const PlantState<double>& s) { return plant.derivative(tt, s, tau); };
+    b = rk4_integrate(f, t, b, 0.01, 10);
+    b[2] = wrap_angle(b[2]);
+  }
+  const PlantState<double> d = a - b;
+  EXPECT_LT(std::abs(d[0]) + std::abs(d[1]) + std::abs(wrap_angle(d[2])) + std::abs(d[3]) + std::abs(d[4]), 1e-10);
+}
+
+}  // namespace
+}  // namespace backstep

@@ -74,7 +74,7 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
       const Status st = tuner_.step(e, G, previous_dvc_dalpha_, dt);
       if (!is_fault(st)) s |= st;
     }
-    const Status sc = core_.step(ref, measured, tuner_.gains(), dt, out);
+    const Status sc = core_.step_from_error(ref, measured, e, tuner_.gains(), dt, out);
     if (is_fault(sc)) return fail(out, sc);
     // ∂v_c/∂α of this period's command: zero where a limit clipped it.
     previous_dvc_dalpha_ = command_gain_sensitivity(e, ref.v);

@@ -69,10 +69,19 @@ class BacksteppingCore {
   /// Kanayama, then the wheel loop. `out.gains` is set to `gains`.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
               const KanayamaGains<Scalar>& gains, Scalar dt, ControlOutput<Scalar>& out) noexcept {
+    if (!all_finite(measured) || !all_finite(ref.pose)) return fail(out, Status::fault_invalid_input);
+    return step_from_error(ref, measured, tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>())), gains,
+                           dt, out);
+  }
+
+  /// The same with e_p already computed from `ref` and `measured`.
+  Status step_from_error(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
+                         const Vec3<Scalar>& error, const KanayamaGains<Scalar>& gains, Scalar dt,
+                         ControlOutput<Scalar>& out) noexcept {
     const Vec2<Scalar> velocity = measured.template tail<2>();
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(velocity)) return fail(out, Status::fault_invalid_input);
-    const Status s = kinematic_.step(ref, measured.template head<3>(), gains, dt, kin_);
+    const Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
     if (is_fault(s)) return fail(out, s);
     const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
     const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);

@@ -87,11 +87,19 @@ class KanayamaController {
   /// command rate and the last valid command, and the state is unchanged.
   Status step(const ReferenceSample<Scalar>& ref, const Vec3<Scalar>& pose, const KanayamaGains<Scalar>& gains,
               Scalar dt, KanayamaOutput<Scalar>& out) noexcept {
+    if (!all_finite(ref.pose) || !all_finite(pose)) return hold(out, Status::fault_invalid_input);
+    return step_from_error(ref, tracking_error(ref.pose, pose), gains, dt, out);
+  }
+
+  /// The same from an already computed e_p = tracking_error(ref.pose, pose)
+  /// (a caller that needs e_p itself saves a sincos). Real-time safe.
+  Status step_from_error(const ReferenceSample<Scalar>& ref, const Vec3<Scalar>& error,
+                         const KanayamaGains<Scalar>& gains, Scalar dt, KanayamaOutput<Scalar>& out) noexcept {
     if (!valid_dt(dt)) return hold(out, Status::fault_invalid_dt);
-    if (!all_finite(ref.pose) || !is_finite(ref.v) || !is_finite(ref.omega) || !all_finite(pose) ||
-        !(gains.k_x > 0) || !(gains.k_y > 0) || !(gains.k_theta > 0) || !is_finite(gains.k_x + gains.k_y + gains.k_theta))
+    if (!all_finite(error) || !is_finite(ref.v) || !is_finite(ref.omega) || !(gains.k_x > 0) || !(gains.k_y > 0) ||
+        !(gains.k_theta > 0) || !is_finite(gains.k_x + gains.k_y + gains.k_theta))
       return hold(out, Status::fault_invalid_input);
-    out.error = tracking_error(ref.pose, pose);
+    out.error = error;
     out.unlimited = kanayama_law(out.error, ref.v, ref.omega, gains);
     Status status = Status::ok;
     Vec2<Scalar> c = out.unlimited;

@@ -35,6 +35,9 @@ struct TorqueDisturbance {
     return check_nonnegative("plant.disturbance.frequency", frequency);
   }
 
+  /// False when the disturbance is identically zero.
+  bool active() const noexcept { return (bias.array() != 0).any() || (amplitude.array() != 0).any(); }
+
   Vec2<Scalar> at(Scalar t) const noexcept {
     const Scalar wt = Scalar(2 * EIGEN_PI) * frequency * t;
     return Vec2<Scalar>(bias[0] + amplitude[0] * std::sin(wt + phase[0]),
@@ -65,30 +68,50 @@ class Plant {
  public:
   explicit Plant(const PlantParams<Scalar>& params = {})
       : params_((throw_if_invalid(params.validate()), params)),
-        dynamics_(params.robot, params.friction) {}
+        dynamics_(params.robot, params.friction),
+        disturbed_(params.disturbance.active()) {}
 
   /// ṡ = [v cos θ, v sin θ, ω, v̇, ω̇] with the motor torque τ plus the
   /// disturbance at time t. Real-time safe.
   PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, const Vec2<Scalar>& motor_torque) const noexcept {
-    const Vec2<Scalar> eta = s.template tail<2>();
-    const Vec2<Scalar> acc = dynamics_.acceleration(eta, motor_torque + params_.disturbance.at(t));
-    PlantState<Scalar> ds;
-    ds << eta[0] * std::cos(s[2]), eta[0] * std::sin(s[2]), eta[1], acc[0], acc[1];
-    return ds;
+    return derivative(t, s, std::cos(s[2]), std::sin(s[2]), motor_torque);
   }
 
   /// Advance `state` over [t, t + dt] with the motor torque held constant
-  /// (zero-order hold), in `substeps` RK4 steps; θ is wrapped afterwards.
-  /// Real-time safe. On a non-finite input or dt ≤ 0 the state is unchanged.
+  /// (zero-order hold), in `substeps` classical RK4 steps; θ is wrapped
+  /// afterwards. Real-time safe. On a non-finite input or dt ≤ 0 the state
+  /// is unchanged.
+  ///
+  /// Each substep evaluates sin θ and cos θ once; the three later stages,
+  /// whose headings differ by δ = O(h ω), get theirs by angle addition with
+  /// Taylor series of sin δ and cos δ (exact to round-off for |δ| < 0.1,
+  /// std::sin/cos beyond). That removes three quarters of the period's
+  /// trigonometry, which otherwise is most of its cost.
   Status step(PlantState<Scalar>& state, const Vec2<Scalar>& motor_torque, Scalar t, Scalar dt,
               int substeps) const noexcept {
     if (!valid_dt(dt) || substeps < 1) return Status::fault_invalid_dt;
     if (!all_finite(state) || !all_finite(motor_torque) || !is_finite(t)) return Status::fault_invalid_input;
-    const auto f = [&](Scalar tt, const PlantState<Scalar>& s) noexcept { return derivative(tt, s, motor_torque); };
-    PlantState<Scalar> next = rk4_integrate(f, t, state, dt, substeps);
-    if (!all_finite(next)) return Status::fault_invalid_input;
-    next[2] = wrap_angle(next[2]);
-    state = next;
+    const Scalar h = dt / Scalar(substeps), half = h / Scalar(2);
+    PlantState<Scalar> x = state;
+    for (int i = 0; i < substeps; ++i) {
+      const Scalar ti = t + Scalar(i) * h;
+      const Scalar c = std::cos(x[2]), sn = std::sin(x[2]);
+      Scalar c2, s2;
+      const PlantState<Scalar> k1 = derivative(ti, x, c, sn, motor_torque);
+      const PlantState<Scalar> x2 = x + half * k1;
+      rotate(c, sn, x2[2] - x[2], c2, s2);
+      const PlantState<Scalar> k2 = derivative(ti + half, x2, c2, s2, motor_torque);
+      const PlantState<Scalar> x3 = x + half * k2;
+      rotate(c, sn, x3[2] - x[2], c2, s2);
+      const PlantState<Scalar> k3 = derivative(ti + half, x3, c2, s2, motor_torque);
+      const PlantState<Scalar> x4 = x + h * k3;
+      rotate(c, sn, x4[2] - x[2], c2, s2);
+      const PlantState<Scalar> k4 = derivative(ti + h, x4, c2, s2, motor_torque);
+      x += (h / Scalar(6)) * (k1 + Scalar(2) * (k2 + k3) + k4);
+    }
+    if (!all_finite(x)) return Status::fault_invalid_input;
+    x[2] = wrap_angle(x[2]);
+    state = x;
     return Status::ok;
   }
 
@@ -96,8 +119,36 @@ class Plant {
   const ReducedDynamics<Scalar>& dynamics() const noexcept { return dynamics_; }
 
  private:
+  PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, Scalar cos_theta, Scalar sin_theta,
+                                const Vec2<Scalar>& motor_torque) const noexcept {
+    const Vec2<Scalar> eta = s.template tail<2>();
+    // Without a disturbance skip its two sines: this runs 40 times a period.
+    const Vec2<Scalar> acc =
+        disturbed_ ? dynamics_.acceleration(eta, motor_torque + params_.disturbance.at(t))
+                   : dynamics_.acceleration(eta, motor_torque);
+    PlantState<Scalar> ds;
+    ds << eta[0] * cos_theta, eta[0] * sin_theta, eta[1], acc[0], acc[1];
+    return ds;
+  }
+
+  /// cos(θ + δ), sin(θ + δ) from cos θ, sin θ.
+  static void rotate(Scalar c, Scalar s, Scalar d, Scalar& c_out, Scalar& s_out) noexcept {
+    Scalar cd, sd;
+    if (std::abs(d) < Scalar(0.1)) {
+      const Scalar d2 = d * d;
+      cd = Scalar(1) - d2 / 2 * (Scalar(1) - d2 / 12 * (Scalar(1) - d2 / 30 * (Scalar(1) - d2 / 56)));
+      sd = d * (Scalar(1) - d2 / 6 * (Scalar(1) - d2 / 20 * (Scalar(1) - d2 / 42 * (Scalar(1) - d2 / 72))));
+    } else {
+      cd = std::cos(d);
+      sd = std::sin(d);
+    }
+    c_out = c * cd - s * sd;
+    s_out = s * cd + c * sd;
+  }
+
   PlantParams<Scalar> params_;
   ReducedDynamics<Scalar> dynamics_;
+  bool disturbed_;
 };
 
 }  // namespace backstep
