@@ -68,7 +68,11 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
     const Vec3<Scalar> e = tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>()));
     Status s = Status::ok;
     if (has_previous_) {
-      s |= source_.observe(measured, dt);
+      // A source that could not learn from this period (say, a dt so small
+      // its target is not finite) keeps its weights; the step goes on with
+      // the last sensitivity, so its fault is not this step's.
+      const Status so = source_.observe(measured, dt);
+      if (!is_fault(so)) s |= so;
       // G is in the frame of the previous heading; the error in the current one.
       const Mat32<Scalar> G = rotate_sensitivity(source_.sensitivity(dt), wrap_angle(measured[2] - previous_heading_));
       const Status st = tuner_.step(e, G, previous_dvc_dalpha_, dt);

@@ -1,0 +1,49 @@
+# Reliability: sanitizers, fuzzing, the firmware build and the soak run.
+#
+#   make test-sanitize   the whole ctest suite under ASan + UBSan (build-sanitize/)
+#   make firmware        cross-compile examples/firmware for a Cortex-M4F, check
+#                        that no heap is linked, report flash/RAM and stack; and
+#                        run the host build of the same source (-fno-exceptions -fno-rtti)
+#   make fuzz            libFuzzer (clang 14): controller steps and the YAML loader,
+#                        FUZZ_SECONDS each (default 60), from tests/fuzz/corpus/
+#   make soak            10^7 control periods of adaptive-nn on circular_mismatch
+#                        (SOAK_PERIODS=... for a quick run)
+#
+# None of these is part of `make test`. Each installs what it needs with
+# tools/install-deps.sh.
+
+SAN_BUILD ?= build-sanitize
+FUZZ_BUILD ?= build-fuzz
+FW_BUILD ?= build-firmware
+SOAK_BUILD ?= build-soak
+FUZZ_SECONDS ?= 60
+SOAK_PERIODS ?= 10000000
+
+SAN_ENV := ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1 \
+           UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+
+.PHONY: test-sanitize firmware firmware-host fuzz fuzz-build soak
+
+test-sanitize: deps
+	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBACKSTEP_SANITIZE=ON \
+	  -DBACKSTEP_WERROR=$(WERROR) $(CMAKE_FLAGS)
+	$(SAN_ENV) cmake --build $(SAN_BUILD) -j $(JOBS)
+	$(SAN_ENV) ctest --test-dir $(SAN_BUILD) --output-on-failure -j $(JOBS)
+
+firmware: deps
+	@./tools/install-deps.sh gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib
+	./examples/firmware/build.sh $(FW_BUILD)
+
+fuzz-build: deps
+	@./tools/install-deps.sh clang libclang-rt-14-dev
+	cmake -S tests/fuzz -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_COMPILER=$$(command -v clang++-14 || command -v clang++)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS)
+
+fuzz: fuzz-build
+	./tests/fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
+soak: deps
+	cmake -S examples -B $(SOAK_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(SOAK_BUILD) -j $(JOBS) --target backstep_soak
+	./$(SOAK_BUILD)/backstep_soak $(SOAK_PERIODS)

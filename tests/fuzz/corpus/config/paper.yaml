@@ -1,0 +1,28 @@
+# The comparison of the paper's Section VI (Figures 5-31): every scenario x
+# controller x gain set, with its figures, tables and findings.
+#
+#   python -m backstep compare config/paper.yaml --out out/paper     (or `make demo`)
+#
+# Paths are relative to this file. Gain sets are overrides applied to each
+# scenario file, written like the CLI's `--set KEY=VALUE` (keys: `backstep keys`).
+title: "Fixed vs adaptive back-stepping gains: the paper's Section VI, reproduced"
+
+scenarios:                      # the paper's four (MATH.md "Reference trajectories")
+  - scenarios/linear.yaml
+  - scenarios/sinusoidal.yaml
+  - scenarios/rectangular.yaml
+  - scenarios/circular.yaml
+
+extra_scenarios:                # beyond the paper, reported apart: the circle with a
+  - scenarios/circular_mismatch.yaml   # heavier plant, wheel friction and a torque disturbance
+
+controllers: all                # every name of backstep.controller_types(), or a list
+
+gain_sets:
+  paper: {}                     # the scenario's own gains: K_x 1, K_y 55 (65 rectangular), K_theta 15
+  detuned:                      # a poorly tuned start: what adaptation should recover from
+    controller.gains.k_x: 1
+    controller.gains.k_y: 5
+    controller.gains.k_theta: 2
+
+overrides: {}                   # applied to every run first, e.g. {duration: 5} for a quick look
