@@ -47,6 +47,11 @@ if(BACKSTEP_BUILD_CLI)
   add_subdirectory(src)
 endif()
 
+# The Python extension backstep._core (pyproject.toml turns it on; needs the CLI's libraries).
+if(BACKSTEP_BUILD_PYTHON)
+  add_subdirectory(bindings)
+endif()
+
 if(BACKSTEP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

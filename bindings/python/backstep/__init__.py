@@ -1,0 +1,39 @@
+"""backstep: real-time back-stepping control of a differential-drive robot.
+
+The C++ core (include/backstep/) does every computation; this package
+presents it. Everything of the extension ``backstep._core`` is re-exported
+here (RobotParams, Plant, KanayamaController, WheelPd, make_controller,
+ScenarioConfig, load_scenario, Status, ...), plus:
+
+- :func:`simulate` -- one scenario x one controller, log as numpy views, metrics
+- :mod:`backstep.figures` -- the paper's figures (x-y path, states, errors, ...)
+- :mod:`backstep.compare` -- every scenario x controller x gain set, report.md
+  (``python -m backstep compare config/paper.yaml --out out/paper``)
+
+Quick start::
+
+    import backstep
+    r = backstep.simulate("config/scenarios/circular.yaml", "fixed", {"controller.gains.k_y": 30})
+    r.log["e_y"], r.units["e_y"], r.metrics["position_iae_m_s"]
+"""
+
+from . import _core
+from ._core import *  # noqa: F401,F403  (the names are listed in _core.pyi)
+from ._core import ConfigError, controller_types, log_column_names, log_column_units
+from .simulate import Log, SimulationResult, load_scenario, scenario_config, simulate
+
+__version__ = getattr(_core, "__version__", "0.0.0")
+
+__all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
+                 {"Log", "SimulationResult", "load_scenario", "scenario_config", "simulate"})
+
+_SUBMODULES = ("figures", "compare", "report", "cli")
+
+
+def __getattr__(name: str):
+    # backstep.figures, backstep.compare, ... on first use (matplotlib loads only then).
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'backstep' has no attribute {name!r}")

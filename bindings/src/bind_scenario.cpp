@@ -1,0 +1,218 @@
+// Scenarios: the ScenarioConfig struct, the YAML loader, runs of the closed
+// loop with their log exposed as a numpy view, and ConfigError.
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "backstep/scenario.hpp"
+#include "backstep_io/config_loader.hpp"
+#include "backstep_io/output.hpp"
+#include "common.hpp"
+#include "run_handle.hpp"
+
+#if __has_include("backstep/gain_tuner.hpp")
+#include "backstep/gain_tuner.hpp"
+#endif
+
+namespace backstep::python {
+namespace {
+
+namespace fs = std::filesystem;
+using S = double;
+using V2 = Vec2<S>;
+
+// ---------------------------------------------------------------------------
+// Configuration sections that only some versions of the core have. Detected,
+// so the bindings build against the core as it is.
+#define BACKSTEP_HAS_MEMBER(member)                                                                   \
+  template <class T, class = void>                                                                   \
+  struct has_##member : std::false_type {};                                                          \
+  template <class T>                                                                                 \
+  struct has_##member<T, std::void_t<decltype(std::declval<T&>().member)>> : std::true_type {};
+BACKSTEP_HAS_MEMBER(adaptive)
+BACKSTEP_HAS_MEMBER(direct_model)
+BACKSTEP_HAS_MEMBER(nn_learning_rate)
+BACKSTEP_HAS_MEMBER(pretrain)
+BACKSTEP_HAS_MEMBER(direct_model_weights_text)
+#undef BACKSTEP_HAS_MEMBER
+
+/// The optional sections of controller: (their types are bound in bind_control / bind_extras).
+template <class CC>
+void bind_optional_sections(py::class_<CC>& cc) {
+  if constexpr (has_adaptive<CC>::value)
+    cc.def_readwrite("adaptive", &CC::adaptive, "the gain tuner of the adaptive controllers (controller.adaptive)");
+  if constexpr (has_direct_model<CC>::value)
+    cc.def_readwrite("direct_model", &CC::direct_model, "the network of adaptive-nn (controller.direct_model)");
+  if constexpr (has_nn_learning_rate<CC>::value)
+    cc.def_readwrite("nn_learning_rate", &CC::nn_learning_rate, "adaptive-nn's learning rates [k_x, k_y, k_theta]");
+  if constexpr (has_pretrain<CC>::value)
+    cc.def_readwrite("pretrain", &CC::pretrain, "adaptive-nn: identify on the plant at construction when no weights");
+  if constexpr (has_direct_model_weights_text<CC>::value)
+    cc.def_readwrite("direct_model_weights_text", &CC::direct_model_weights_text,
+                     "adaptive-nn's start weights in SigmoidNet's text format ('' = pre-train)");
+}
+
+// ---------------------------------------------------------------------------
+// ConfigError: a ValueError subclass carrying file, line, key and detail.
+PyObject* g_config_error = nullptr;
+
+void bind_errors(py::module_& m) {
+  g_config_error = py::exception<io::ConfigError>(m, "ConfigError", PyExc_ValueError).release().ptr();
+  py::setattr(py::handle(g_config_error), "__doc__",
+              py::str("A scenario configuration problem, located: str(e) is 'FILE:LINE: DETAIL'. Attributes: file, "
+                      "line (0 if unknown), key (dotted path, '' if not about one key), detail."));
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const io::ConfigError& e) {
+      py::handle type(g_config_error);
+      py::object inst = type(py::str(e.what()));
+      inst.attr("file") = py::str(e.file);
+      inst.attr("line") = py::int_(e.line);
+      inst.attr("key") = py::str(e.key);
+      inst.attr("detail") = py::str(e.detail);
+      PyErr_SetObject(type.ptr(), inst.ptr());
+    }
+  });
+}
+
+// ---------------------------------------------------------------------------
+void bind_config(py::module_& m) {
+  using TC = TrajectoryConfig;
+  py::class_<TC> tc(m, "TrajectoryConfig", "The reference trajectory of a scenario (the `trajectory:` section).");
+  bind_enum<TC::Type>(tc, "Type", false, "trajectory.type",
+                      {{"linear", TC::Type::linear},
+                       {"sinusoidal", TC::Type::sinusoidal},
+                       {"rectangular", TC::Type::rectangular},
+                       {"circular", TC::Type::circular},
+                       {"waypoints", TC::Type::waypoints}});
+  using Points = Eigen::Matrix<S, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  tc.def(py::init<>())
+      .def_readwrite("type", &TC::type)
+      .def_readwrite("start", &TC::start, "[m] start point (linear, sinusoidal)")
+      .def_readwrite("heading", &TC::heading, "[rad] (linear)")
+      .def_readwrite("speed", &TC::speed, "[m/s] (linear, rectangular, circular)")
+      .def_readwrite("forward_speed", &TC::forward_speed, "u [m/s] (sinusoidal)")
+      .def_readwrite("amplitude", &TC::amplitude, "A [m] (sinusoidal)")
+      .def_readwrite("angular_frequency", &TC::angular_frequency, "w [rad/s] (sinusoidal)")
+      .def_readwrite("corners", &TC::corners, "list of [x, y] (rectangular)")
+      .def_readwrite("closed", &TC::closed, "back to the first corner (rectangular)")
+      .def_readwrite("centre", &TC::centre, "[m] (circular)")
+      .def_readwrite("radius", &TC::radius, "[m] (circular)")
+      .def_readwrite("start_angle", &TC::start_angle, "[rad] polar angle of the start point (circular)")
+      .def_readwrite("direction", &TC::direction, "+1 counter-clockwise, -1 clockwise (circular)")
+      .def_property(
+          "waypoints",
+          [](const TC& c) {
+            Points p(Eigen::Index(c.waypoints.size()), 3);
+            for (std::size_t i = 0; i < c.waypoints.size(); ++i)
+              p.row(Eigen::Index(i)) << c.waypoints[i].t, c.waypoints[i].x, c.waypoints[i].y;
+            return p;
+          },
+          [](TC& c, const Points& p) {
+            c.waypoints.clear();
+            for (Eigen::Index i = 0; i < p.rows(); ++i) c.waypoints.push_back({p(i, 0), p(i, 1), p(i, 2)});
+          },
+          "N x 3 array of [t, x, y] (waypoints)")
+      .def_readwrite("interpolation", &TC::interpolation, "WaypointTrajectory.Interpolation (waypoints)");
+
+  using CC = ControllerConfig;
+  py::class_<CC> cc(m, "ControllerConfig", "The `controller:` section: type, back-stepping parameters, ...");
+  cc.def(py::init<>())
+      .def_readwrite("type", &CC::type, "one of controller_types()")
+      .def_readwrite("backstepping", &CC::backstepping, "gains, limits, wheel_pd (geometry: the nominal robot's)");
+  bind_optional_sections(cc);
+  // >>> The sections of the computed-torque controllers (controller.computed_torque,
+  // controller.nn_computed_torque) and of the identification run (controller.excitation)
+  // are not bound yet: set them in the YAML or with overrides.
+
+  using SC = ScenarioConfig;
+  py::class_<SC>(m, "ScenarioConfig",
+                 "A whole scenario, as a YAML file describes it. Fields are editable; build one with "
+                 "load_scenario(path), paper_scenario(name) or ScenarioConfig().")
+      .def(py::init<>())
+      .def_readwrite("name", &SC::name)
+      .def_readwrite("duration", &SC::duration, "[s]")
+      .def_readwrite("initial_pose", &SC::initial_pose, "[x m, y m, theta rad]")
+      .def_readwrite("initial_velocity", &SC::initial_velocity, "[v m/s, omega rad/s]")
+      .def_readwrite("control_period", &SC::control_period, "T [s]")
+      .def_readwrite("substeps", &SC::substeps, "RK4 steps of the plant per control period")
+      .def_readwrite("trajectory", &SC::trajectory)
+      .def_readwrite("robot", &SC::robot, "the controller's nominal model")
+      .def_readwrite("plant", &SC::plant, "the simulated robot (model uncertainty: differs from robot)")
+      .def_readwrite("controller", &SC::controller)
+      .def("periods", [](const SC& s) { return s.simulation_params<S>().periods(); },
+           "Control periods the run has (rows of its log).")
+      .def("copy", [](const SC& s) { return SC(s); })
+      .def("__copy__", [](const SC& s) { return SC(s); })
+      .def("__deepcopy__", [](const SC& s, py::dict) { return SC(s); }, py::arg("memo"))
+      .def("__repr__", [](const SC& s) {
+        return "<ScenarioConfig '" + s.name + "': " + repr_number(s.duration) + " s, T = " +
+               repr_number(s.control_period) + " s, controller " + s.controller.type + ">";
+      });
+
+  m.def("paper_scenario", &paper_scenario, py::arg("name"),
+        "One of the paper's four scenarios with MATH.md's defaults (linear, sinusoidal, rectangular, circular).");
+  m.def("paper_scenario_names", &paper_scenario_names);
+  m.def("controller_types", &controller_types, "The controller names the library knows.");
+  m.def("make_controller", &make_controller<S>, py::arg("scenario"), py::arg("type") = "",
+        "The controller `type` (default: the scenario's controller.type) built for this scenario.");
+  m.def("make_trajectory", &make_trajectory<S>, py::arg("config"), "The trajectory a TrajectoryConfig describes.");
+  m.def("plant_params", &plant_params<S>, py::arg("scenario"), "The simulated robot of a scenario.");
+  m.def("backstepping_params", &backstepping_params<S>, py::arg("scenario"),
+        "The back-stepping parameters of a scenario's controller.");
+
+  m.def(
+      "load_scenario",
+      [](const fs::path& path, const std::vector<std::string>& overrides) {
+        return io::load_scenario(path.string(), overrides);
+      },
+      py::arg("path"), py::arg_v("overrides", std::vector<std::string>{}, "[]"),
+      "Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set). Raises "
+      "ConfigError.");
+  m.def("load_scenario_string", &io::load_scenario_string, py::arg("yaml"), py::arg("name_for_errors") = "<string>",
+        py::arg_v("overrides", std::vector<std::string>{}, "[]"), py::arg("base_dir") = "",
+        "The same from YAML text; name_for_errors is the file name messages show (its stem the default name).");
+  m.def(
+      "load_robot", [](const fs::path& path) { return io::load_robot(path.string()); }, py::arg("path"),
+      "A robot file (a top-level robot: map). Raises ConfigError.");
+
+  using KI = io::KeyInfo;
+  py::class_<KI>(m, "KeyInfo", "One scenario key: path, type, unit, default, range, where it applies, meaning.")
+      .def_readonly("path", &KI::path)
+      .def_readonly("type", &KI::type)
+      .def_readonly("unit", &KI::unit)
+      .def_readonly("default_value", &KI::default_value)
+      .def_readonly("range", &KI::range)
+      .def_readonly("applies_to", &KI::applies_to)
+      .def_readonly("description", &KI::description)
+      .def_readonly("required", &KI::required)
+      .def("__repr__", [](const KI& k) { return "<KeyInfo " + k.path + " [" + k.unit + "]>"; });
+  m.def("scenario_keys", &io::scenario_keys, "Every key a scenario file may hold.");
+  m.def("format_key_table", &io::format_key_table, py::arg("markdown") = false);
+}
+
+void bind_log_layout(py::module_& m) {
+  py::tuple names(kLogColumns), units(kLogColumns);
+  for (int i = 0; i < kLogColumns; ++i) {
+    names[py::size_t(i)] = py::str(kLogColumnNames[std::size_t(i)]);
+    units[py::size_t(i)] = py::str(kLogColumnUnits[std::size_t(i)]);
+  }
+  m.attr("log_column_names") = names;
+  m.attr("log_column_units") = units;
+  m.attr("log_columns") = py::int_(kLogColumns);
+}
+
+}  // namespace
+
+void bind_scenario(py::module_& m) {
+  bind_errors(m);
+  bind_config(m);
+  bind_run<double>(m, "ScenarioRun", "double");  // ScenarioRunFloat: bind_run_float.cpp
+  bind_log_layout(m);
+}
+
+}  // namespace backstep::python

@@ -1,0 +1,79 @@
+"""`python -m backstep compare` on a tiny config: report.md, summary.json and every figure."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import backstep
+from backstep.cli import main
+from backstep.compare import load_comparison
+from backstep.figures import FIGURES
+
+
+def tiny_config(tmp_path, scenarios, controllers):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(
+        "title: tiny\n"
+        f"scenarios: [{scenarios / 'circular.yaml'}]\n"
+        f"controllers: [{', '.join(controllers)}]\n"
+        "gain_sets:\n"
+        "  paper: {}\n"
+        "  detuned: {controller.gains.k_y: 5, controller.gains.k_theta: 2, controller.gains.k_x: 1}\n"
+        "overrides: {duration: 2.0}\n")
+    return cfg
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_compare_writes_report_and_figures(tmp_path, scenarios, capsys, jobs):
+    controllers = backstep.controller_types()[:2]
+    cfg = tiny_config(tmp_path, scenarios, controllers)
+    out = tmp_path / "out"
+    assert main(["compare", str(cfg), "--out", str(out), "--jobs", str(jobs)]) == 0
+    assert "report.md" in capsys.readouterr().out
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "## Findings" in report and "## Settings" in report and "pos. IAE [m s]" in report
+    for gs in ("paper", "detuned"):
+        for stem, _ in FIGURES:
+            png = out / "circular" / gs / f"{stem}.png"
+            assert png.is_file() and png.stat().st_size > 10_000, png
+            assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            assert f"circular/{gs}/{stem}.png" in report
+    assert (out / "summary_iae.png").stat().st_size > 10_000 and "summary_iae.png" in report
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["runs"]) == 2 * len(controllers)
+    for run in summary["runs"]:
+        assert run["rows"] == 200 and run["metrics"]["duration_s"] == pytest.approx(2.0)
+    for c in controllers:
+        assert f"`{c}`" in report
+
+
+def test_compare_config_errors(tmp_path, scenarios):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"scenarios: [{scenarios / 'circular.yaml'}]\ncontrollers: [nope]\n")
+    with pytest.raises(backstep.ConfigError, match="nope"):
+        load_comparison(str(bad))
+    assert main(["compare", str(bad), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_paper_config_names_existing_files(repo):
+    cfg = load_comparison(str(repo / "config" / "paper.yaml"))
+    assert [s.display for s in cfg.scenarios if not s.extra] == [
+        "scenarios/linear.yaml", "scenarios/sinusoidal.yaml", "scenarios/rectangular.yaml", "scenarios/circular.yaml"]
+    assert cfg.controllers == list(backstep.controller_types())
+    assert set(cfg.gain_sets) == {"paper", "detuned"}
+    assert sorted(cfg.gain_sets["detuned"]) == ["controller.gains.k_theta=2", "controller.gains.k_x=1",
+                                                "controller.gains.k_y=5"]
+
+
+def test_run_command_writes_log_and_metrics(tmp_path, scenarios, capsys):
+    out = tmp_path / "run"
+    assert main(["run", str(scenarios / "linear.yaml"), "--set", "duration=1", "--out", str(out), "--figures"]) == 0
+    assert "position IAE" in capsys.readouterr().out
+    header = (out / "log.csv").read_text().splitlines()[0].split(",")
+    assert tuple(header) == backstep.log_column_names
+    assert json.loads((out / "metrics.json").read_text())["metrics"]["duration_s"] == pytest.approx(1.0)
+    assert (out / "fig1_path.png").stat().st_size > 10_000
+    assert main(["run", str(scenarios / "linear.yaml"), "--controller", "nope", "--out", str(out)]) == 2
+    assert "nope" in capsys.readouterr().err

@@ -1,0 +1,75 @@
+"""Errors come back as Python exceptions carrying the core's and the loader's messages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import backstep
+
+
+def test_config_error_is_a_value_error():
+    assert issubclass(backstep.ConfigError, ValueError)
+
+
+def test_bad_path(tmp_path):
+    missing = tmp_path / "nope.yaml"
+    with pytest.raises(backstep.ConfigError, match="cannot read") as e:
+        backstep.simulate(missing)
+    assert str(missing) in str(e.value) and e.value.file == str(missing)
+
+
+def test_bad_yaml(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration: [1, 2\n")
+    with pytest.raises(backstep.ConfigError) as e:
+        backstep.load_scenario(bad)
+    assert str(e.value).startswith(str(bad)) and e.value.line >= 1
+
+
+def test_bad_override_key_suggests(scenarios):
+    with pytest.raises(backstep.ConfigError, match=r"did you mean controller\.gains\.k_y") as e:
+        backstep.simulate(scenarios / "linear.yaml", overrides={"controller.gains.k_yy": 3})
+    assert e.value.file == "--set"
+
+
+def test_impossible_values(scenarios):
+    with pytest.raises(backstep.ConfigError, match=r"controller\.gains\.k_y = -3: expected") as e:
+        backstep.simulate(scenarios / "linear.yaml", overrides={"controller.gains.k_y": -3})
+    assert e.value.key == "controller.gains.k_y"
+    with pytest.raises(backstep.ConfigError, match="duration"):
+        backstep.simulate({"duration": -1.0, "trajectory": {"type": "linear"}})
+    with pytest.raises(ValueError, match=r"robot\.wheel_spin_inertia"):
+        backstep.RobotParams(wheel_spin_inertia=1.0)
+    cfg = backstep.paper_scenario("linear")
+    cfg.controller.backstepping.gains.k_theta = -1.0  # past the loader: the core's own check
+    with pytest.raises(ValueError, match=r"controller\.gains\.k_theta = -1"):
+        backstep.simulate(cfg)
+
+
+def test_unknown_controller(scenarios):
+    with pytest.raises(ValueError, match="expected one of") as e:
+        backstep.simulate(scenarios / "linear.yaml", "nope")
+    assert "nope" in str(e.value) and "fixed" in str(e.value)
+    with pytest.raises(ValueError, match="nope"):
+        backstep.make_controller(backstep.paper_scenario("linear"), "nope")
+
+
+def test_wrong_argument_types(scenarios):
+    with pytest.raises(TypeError, match="scenario"):
+        backstep.simulate(42)
+    with pytest.raises(TypeError, match="overrides"):
+        backstep.simulate(scenarios / "linear.yaml", overrides=[1, 2])
+    with pytest.raises(ValueError, match="ScenarioConfig"):
+        backstep.simulate(backstep.paper_scenario("linear"), overrides={"duration": 1})
+    with pytest.raises(ValueError, match="scalar"):
+        backstep.simulate(scenarios / "linear.yaml", scalar="half")
+
+
+def test_faults_are_statuses_not_exceptions():
+    plant = backstep.Plant()
+    state = np.zeros(5)
+    new, status = plant.step(state, [np.nan, 0.0], 0.0, 0.01)
+    assert status == backstep.Status.fault_invalid_input and np.array_equal(new, state)
+    new, status = plant.step(state, [0.0, 0.0], 0.0, -0.01)
+    assert status == backstep.Status.fault_invalid_dt
