@@ -106,10 +106,7 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
   const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
 
  private:
-  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept {
-    out.torque.setZero();
-    return s;
-  }
+  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }
 
   BacksteppingCore<Scalar> core_;
   GainTuner<Scalar> tuner_;

@@ -19,6 +19,13 @@ struct ControlOutput {
   Vec2<Scalar> velocity_error = Vec2<Scalar>::Zero();  ///< [v_c − v, ω_c − ω]
 };
 
+/// The safe output of a faulted step: zero torque, the fault passed on.
+template <class Scalar>
+Status fault_output(ControlOutput<Scalar>& out, Status s) noexcept {
+  out.torque.setZero();
+  return s;
+}
+
 /// The interface: a reference sample, the measured state [x, y, θ, v, ω] and
 /// dt in; torques and a status out. `step` is real-time safe in every
 /// implementation: noexcept, allocation-free, and on a fault it outputs zero
@@ -100,10 +107,7 @@ class BacksteppingCore {
   const WheelPdOutput<Scalar>& wheel_output() const noexcept { return pd_out_; }
 
  private:
-  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept {
-    out.torque.setZero();
-    return s;
-  }
+  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }
 
   BacksteppingParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;
