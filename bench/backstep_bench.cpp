@@ -148,8 +148,9 @@ void BM_WheelPdStep(benchmark::State& st) {
 BENCHMARK(BM_WheelPdStep)->Name("Component/WheelPd::step");
 
 /// What the adaptive controller does per period besides the core: the
-/// source observes the period that ended, gives G (rotated into the current
-/// heading), the tuner steps, and the source records this period's command.
+/// source evaluates the period that ended, gives G (rotated into the current
+/// heading), the tuner steps, the source learns from that period and records
+/// this period's command.
 template <class Source>
 void run_tuner_bench(benchmark::State& st, Source& source, const bs::GainTunerParams<double>& tp) {
   const auto& rec = recording<double>();
@@ -157,18 +158,20 @@ void run_tuner_bench(benchmark::State& st, Source& source, const bs::GainTunerPa
   bs::GainTuner<double> tuner(tp, bs::backstepping_params<double>(circular()).gains);
   source.reset();
   bs::Mat23<double> D_prev = bs::Mat23<double>::Zero();
-  double heading_prev = rec[0].state[2];
-  source.record_command(rec[0].command, rec[0].state);
+  auto heading_prev = bs::HeadingRotation<double>::of(rec[0].state[2]);
+  source.record_command(rec[0].command, rec[0].state, heading_prev);
   std::size_t k = 1;
   AllocationProbe probe(st);
   for (auto _ : st) {
     const auto& p = rec[k];
-    benchmark::DoNotOptimize(source.observe(p.state, T));
-    const bs::Mat32<double> G = bs::rotate_sensitivity(source.sensitivity(T), bs::wrap_angle(p.state[2] - heading_prev));
+    const auto heading = bs::HeadingRotation<double>::of(p.state[2]);
+    benchmark::DoNotOptimize(source.evaluate(p.state, T));
+    const bs::Mat32<double> G = bs::rotate_sensitivity(source.sensitivity(T), heading.minus(heading_prev));
     benchmark::DoNotOptimize(tuner.step(p.error, G, D_prev, T));
+    source.learn();
     D_prev = bs::command_gain_sensitivity(p.error, p.ref.v);
-    source.record_command(p.command, p.state);
-    heading_prev = p.state[2];
+    source.record_command(p.command, p.state, heading);
+    heading_prev = heading;
     benchmark::DoNotOptimize(tuner.gain_vector());
     if (++k == rec.size()) k = 1;
   }
@@ -192,7 +195,7 @@ void BM_TunerNetwork(benchmark::State& st) {
   tp.learning_rate = circular().controller.nn_learning_rate;
   run_tuner_bench(st, source, tp);
 }
-BENCHMARK(BM_TunerNetwork)->Name("Component/GainTuner::step+DirectModel(observe+sensitivity)");
+BENCHMARK(BM_TunerNetwork)->Name("Component/GainTuner::step+DirectModel(evaluate+sensitivity+learn)");
 
 // ---------------------------------------------------------------- controllers
 

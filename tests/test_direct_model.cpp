@@ -110,5 +110,43 @@ TEST(DirectModel, NoAdaptationDuringWarmUpAndFaultsKeepTheWeights) {
   EXPECT_EQ(m.net().W(), W);
 }
 
+// The adaptive controller splits observe() around its core step; the halves
+// must be observe() exactly, and evaluate() alone must not move a weight.
+TEST(DirectModel, EvaluateThenLearnIsObserveAndEvaluateAloneKeepsTheWeights) {
+  DirectModelParams<double> p;
+  p.warmup_periods = 3;
+  DirectModel<double> whole(p), halves(p), evaluated(p);
+  test::Rng rng(5);
+  PlantState<double> st;
+  st << 0.2, -0.1, 0.3, 0.5, 0.1;
+  for (int k = 0; k < 50; ++k) {
+    const Vec2<double> cmd(rng.uniform(-1, 1), rng.uniform(-2, 2));
+    for (DirectModel<double>* m : {&whole, &halves, &evaluated}) m->record_command(cmd, st);
+    PlantState<double> next = st;
+    next.head<3>() = integrate_arc(Vec3<double>(st.head<3>()), cmd, 0.01);
+    next.tail<2>() = cmd;
+    const auto V = evaluated.net().V();
+    const auto W = evaluated.net().W();
+    ASSERT_EQ(unsigned(whole.observe(next, 0.01)), unsigned(halves.evaluate(next, 0.01)));
+    ASSERT_EQ(unsigned(evaluated.evaluate(next, 0.01)), unsigned(Status::ok));
+    // G is read between the halves: it must be what observe() gives.
+    ASSERT_EQ(whole.sensitivity(0.01), halves.sensitivity(0.01)) << k;
+    halves.learn();
+    ASSERT_EQ(whole.net().V(), halves.net().V()) << k;
+    ASSERT_EQ(whole.net().W(), halves.net().W()) << k;
+    ASSERT_EQ(whole.trained_periods(), halves.trained_periods());
+    EXPECT_EQ(evaluated.net().V(), V);  // never learns
+    EXPECT_EQ(evaluated.net().W(), W);
+    EXPECT_EQ(evaluated.trained_periods(), 0);
+    st = next;
+  }
+  EXPECT_EQ(whole.trained_periods(), 50);
+  EXPECT_NE(whole.sensitivity(0.01), Mat32<double>::Zero());
+  // A second learn() without a new evaluate() does nothing.
+  const auto V = halves.net().V();
+  halves.learn();
+  EXPECT_EQ(halves.net().V(), V);
+}
+
 }  // namespace
 }  // namespace backstep

@@ -78,6 +78,9 @@ struct BadSample {
   int index;  ///< measured: 0..4; reference: 0..2 pose, 3 v, 4 ω
   S value;
   std::string label;
+  /// NaN, Inf and bad dt must fault; a finite extreme (±max, a tiny or huge
+  /// dt) may also be a valid step, but then with a finite, limited torque.
+  bool must_fault = true;
 
   void apply(ReferenceSample<S>& ref, PlantState<S>& x, S& dt) const {
     switch (where) {
@@ -93,7 +96,7 @@ struct BadSample {
 };
 
 template <class S>
-std::vector<BadSample<S>> controller_bad_samples() {
+std::vector<BadSample<S>> controller_bad_samples(bool extremes) {
   using W = typename BadSample<S>::Where;
   const char* mnames[] = {"x", "y", "theta", "v", "omega"};
   const char* rnames[] = {"x_r", "y_r", "theta_r", "v_r", "omega_r"};
@@ -103,6 +106,18 @@ std::vector<BadSample<S>> controller_bad_samples() {
   for (int i = 0; i < 5; ++i)
     for (const auto& [v, n] : bad_values<S>()) cases.push_back({W::reference, i, v, std::string("ref.") + rnames[i] + "=" + n});
   for (const auto& [v, n] : bad_dts<S>()) cases.push_back({W::dt, 0, v, std::string("dt=") + n});
+  if (!extremes) return cases;
+  cases.clear();
+  // Finite extremes: they overflow products inside a step (k_y e_y, ω N η,
+  // a network's pre-activations) unless the step guards every result.
+  const S big = std::numeric_limits<S>::max();
+  for (int i = 0; i < 5; ++i)
+    for (const S v : {big, -big, big / S(3)}) {
+      cases.push_back({W::measured, i, v, std::string("measured.") + mnames[i] + "=" + std::to_string(double(v)), false});
+      cases.push_back({W::reference, i, v, std::string("ref.") + rnames[i] + "=" + std::to_string(double(v)), false});
+    }
+  for (const S v : {big, std::numeric_limits<S>::denorm_min(), std::numeric_limits<S>::min()})
+    cases.push_back({W::dt, 0, v, "dt=" + std::to_string(double(v)), false});
   return cases;
 }
 
@@ -129,18 +144,19 @@ Eigen::Matrix<S, Eigen::Dynamic, 1> adapted_state(const Controller<S>& c) {
 }
 
 template <class S>
-void check_controller_faults(const std::string& type) {
+void check_controller_faults(const std::string& type, bool extremes) {
   const ScenarioConfig sc = paper_scenario("circular_mismatch");
   const auto traj = make_trajectory<S>(sc.trajectory);
   const Plant<S> plant(plant_params<S>(sc));
   std::unique_ptr<Controller<S>> a = make_controller<S>(sc, type);  // never sees a bad sample
   std::unique_ptr<Controller<S>> b = make_controller<S>(sc, type);  // gets one before some valid ones
   const S T = S(sc.control_period);
+  const S torque_max = S(sc.controller.backstepping.wheel_pd.torque_max);
   PlantState<S> x = sc.simulation_params<S>().initial_state;
   a->reset(x);
   b->reset(x);
 
-  const std::vector<BadSample<S>> cases = controller_bad_samples<S>();
+  const std::vector<BadSample<S>> cases = controller_bad_samples<S>(extremes);
   const long warmup = 300;  // past adaptive-nn's warm-up, gains moving
   const long every = 4;     // a bad sample every 4th period, then 3 compared periods
   const long periods = warmup + every * long(cases.size()) + 50;
@@ -160,15 +176,26 @@ void check_controller_faults(const std::string& type) {
       const auto before = adapted_state(*b);
       ControlOutput<S> ob;
       const Status s = b->step(rb, xb, dtb, ob);
-      EXPECT_TRUE(is_fault(s)) << "status " << unsigned(s);
-      if (bad.where == BadSample<S>::Where::dt) {
-        EXPECT_TRUE(has(s, Status::fault_invalid_dt));
+      if (bad.must_fault || is_fault(s)) {
+        EXPECT_TRUE(is_fault(s)) << "status " << unsigned(s);
+        if (bad.where == BadSample<S>::Where::dt && bad.must_fault) {
+          EXPECT_TRUE(has(s, Status::fault_invalid_dt));
+        } else {
+          EXPECT_TRUE(has(s, Status::fault_invalid_input));
+        }
+        EXPECT_TRUE(ob.torque.isZero(0)) << ob.torque.transpose();
+        EXPECT_TRUE(output_finite(ob));
+        EXPECT_TRUE(bit_equal(adapted_state(*b), before)) << "adapted state changed by a faulted step";
       } else {
-        EXPECT_TRUE(has(s, Status::fault_invalid_input));
+        // A valid step on an extreme input: a finite command within the
+        // limits; the twins then part ways, so both start again from x.
+        EXPECT_TRUE(all_finite(ob.torque)) << ob.torque.transpose();
+        EXPECT_LE(ob.torque.cwiseAbs().maxCoeff(), torque_max) << ob.torque.transpose();
+        EXPECT_TRUE(all_finite(ob.command) && all_finite(ob.gains)) << ob.command.transpose();
+        a->reset(x);
+        b->reset(x);
+        previous_state = adapted_state(*a);
       }
-      EXPECT_TRUE(ob.torque.isZero(0)) << ob.torque.transpose();
-      EXPECT_TRUE(output_finite(ob));
-      EXPECT_TRUE(bit_equal(adapted_state(*b), before)) << "adapted state changed by a faulted step";
     }
     ControlOutput<S> oa, ob;
     const Status sa = a->step(ref, x, T, oa);
@@ -185,7 +212,7 @@ void check_controller_faults(const std::string& type) {
   }
   EXPECT_EQ(next_case, cases.size());
   // The comparison means something only if the adapted state really moves.
-  if (type != "fixed" && type != "computed-torque") {
+  if (!extremes && type != "fixed" && type != "computed-torque") {
     EXPECT_GT(adapted_changes, 100) << type;
   }
 }
@@ -196,8 +223,17 @@ class ControllerFaults : public ::testing::TestWithParam<std::tuple<std::string,
 
 TEST_P(ControllerFaults, BadSampleGivesFaultZeroTorqueAndLeavesStateAlone) {
   const auto& [type, kind] = GetParam();
-  if (kind == ScalarKind::f64) check_controller_faults<double>(type);
-  else check_controller_faults<float>(type);
+  if (kind == ScalarKind::f64) check_controller_faults<double>(type, false);
+  else check_controller_faults<float>(type, false);
+}
+
+/// ±max or a third of it in any input, dt = max or denormal: finite inputs
+/// that overflow inside a step give a fault (zero torque, state unchanged,
+/// the next step identical) or a valid, limited command; never NaN or Inf.
+TEST_P(ControllerFaults, ExtremeFiniteInputGivesAFaultOrALimitedCommand) {
+  const auto& [type, kind] = GetParam();
+  if (kind == ScalarKind::f64) check_controller_faults<double>(type, true);
+  else check_controller_faults<float>(type, true);
 }
 
 /// v̇_r and ω̇_r are not in the validated set: a non-finite one must still

@@ -9,13 +9,18 @@
 //
 // A Source provides
 //   void reset() noexcept;
-//   Status observe(const PlantState&, Scalar dt) noexcept;  // learn from the period that just ended
-//   Mat32 sensitivity(Scalar dt) const noexcept;            // G in the frame of the start of that period
-//   void record_command(const Vec2& command, const PlantState&) noexcept;  // the input of the next period
+//   Status evaluate(const PlantState&, Scalar dt) noexcept;  // the period that just ended → G
+//   Mat32 sensitivity(Scalar dt) const noexcept;             // G in the frame of the start of that period
+//   void learn() noexcept;                                   // learn from that period
+//   void record_command(const Vec2& command, const PlantState&, const HeadingRotation&) noexcept;
+//                                                            // the input of the next period (cos θ, sin θ given)
 //
-// Order within step k: the source learns from period k−1 → G; the tuner
+// Order within step k: the source evaluates period k−1 → G; the tuner
 // moves the gains with e_k, G and period k−1's ∂v_c/∂α; the core computes
-// the command and torque of period k with the new gains.
+// the command and torque of period k with the new gains. Only then does
+// the source learn from period k−1: a step that faults in the core (a
+// finite input that overflows) undoes the tuner's move and skips the
+// learning, so it changes neither gains nor weights.
 #pragma once
 
 #include "backstep/controller.hpp"
@@ -30,9 +35,12 @@ template <class Scalar>
 class KinematicSensitivity {
  public:
   void reset() noexcept { command_.setZero(); }
-  Status observe(const PlantState<Scalar>&, Scalar) noexcept { return Status::ok; }
+  Status evaluate(const PlantState<Scalar>&, Scalar) noexcept { return Status::ok; }
+  void learn() noexcept {}
   Mat32<Scalar> sensitivity(Scalar dt) const noexcept { return arc_sensitivity(command_, dt); }
-  void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>&) noexcept { command_ = command; }
+  void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>&, const HeadingRotation<Scalar>&) noexcept {
+    command_ = command;
+  }
 
  private:
   Vec2<Scalar> command_ = Vec2<Scalar>::Zero();
@@ -65,28 +73,35 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(measured) || !all_finite(ref.pose) || !is_finite(ref.v) || !is_finite(ref.omega))
       return fail(out, Status::fault_invalid_input);
-    const Vec3<Scalar> e = tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>()));
+    // One sincos of θ serves e_p, the rotation of G by Δθ and the source's next target.
+    const HeadingRotation<Scalar> heading = HeadingRotation<Scalar>::of(measured[2]);
+    const Vec3<Scalar> e = tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>()), heading);
     Status s = Status::ok;
+    const typename GainTuner<Scalar>::State before = tuner_.state();
     if (has_previous_) {
-      // A source that could not learn from this period (say, a dt so small
-      // its target is not finite) keeps its weights; the step goes on with
-      // the last sensitivity, so its fault is not this step's.
-      const Status so = source_.observe(measured, dt);
+      // A source that could not evaluate this period (say, a dt so small
+      // its target is not finite) will not learn from it; the step goes on
+      // with the last sensitivity, so its fault is not this step's.
+      const Status so = source_.evaluate(measured, dt);
       if (!is_fault(so)) s |= so;
       // G is in the frame of the previous heading; the error in the current one.
-      const Mat32<Scalar> G = rotate_sensitivity(source_.sensitivity(dt), wrap_angle(measured[2] - previous_heading_));
+      const Mat32<Scalar> G = rotate_sensitivity(source_.sensitivity(dt), heading.minus(previous_heading_));
       const Status st = tuner_.step(e, G, previous_dvc_dalpha_, dt);
       if (!is_fault(st)) s |= st;
     }
     const Status sc = core_.step_from_error(ref, measured, e, tuner_.gains(), dt, out);
-    if (is_fault(sc)) return fail(out, sc);
+    if (is_fault(sc)) {
+      tuner_.restore(before);
+      return fail(out, sc);
+    }
+    source_.learn();
     // ∂v_c/∂α of this period's command: zero where a limit clipped it.
     previous_dvc_dalpha_ = command_gain_sensitivity(e, ref.v);
     const KanayamaOutput<Scalar>& k = core_.kinematic_output();
     for (int i = 0; i < 2; ++i)
       if (k.command[i] != k.unlimited[i]) previous_dvc_dalpha_.row(i).setZero();
-    source_.record_command(out.command, measured);
-    previous_heading_ = measured[2];
+    source_.record_command(out.command, measured, heading);
+    previous_heading_ = heading;
     has_previous_ = true;
     return s | sc;
   }
@@ -113,7 +128,7 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
   Source source_;
   const char* name_;
   Mat23<Scalar> previous_dvc_dalpha_ = Mat23<Scalar>::Zero();
-  Scalar previous_heading_ = Scalar(0);
+  HeadingRotation<Scalar> previous_heading_;  ///< cos, sin of the heading at the last step
   bool has_previous_ = false;
 };
 

@@ -110,6 +110,19 @@ struct ComputedTorqueParams {
   }
 };
 
+namespace detail {
+/// The kinematic half both computed-torque controllers share: the checks of
+/// the measured state and dt, then Kanayama's law with its rate limiter.
+template <class Scalar>
+Status kinematic_step(KanayamaController<Scalar>& kinematic, const ReferenceSample<Scalar>& ref,
+                      const PlantState<Scalar>& measured, const KanayamaGains<Scalar>& gains, Scalar dt,
+                      KanayamaOutput<Scalar>& out) noexcept {
+  if (!valid_dt(dt)) return Status::fault_invalid_dt;
+  if (!all_finite(measured)) return Status::fault_invalid_input;
+  return kinematic.step(ref, Vec3<Scalar>(measured.template head<3>()), gains, dt, out);
+}
+}  // namespace detail
+
 /// Kanayama + the nominal model's inverse dynamics ("computed-torque").
 template <class Scalar>
 class ComputedTorqueController final : public Controller<Scalar> {
@@ -129,15 +142,18 @@ class ComputedTorqueController final : public Controller<Scalar> {
   /// One period. Real-time safe.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
-    out.torque.setZero();
-    if (!valid_dt(dt)) return Status::fault_invalid_dt;
-    if (!all_finite(measured)) return Status::fault_invalid_input;
-    const Status s = kinematic_.step(ref, measured.template head<3>(), p_.gains, dt, kin_);
-    if (is_fault(s)) return s;
+    const Vec2<Scalar> last_command = kinematic_.last_command();
+    const Status s = detail::kinematic_step(kinematic_, ref, measured, p_.gains, dt, kin_);
+    if (is_fault(s)) return fault_output(out, s);
     const Vec2<Scalar> eta = measured.template tail<2>();
     const Vec2<Scalar> e_c = kin_.command - eta;
     const Vec2<Scalar> accel = kin_.command_rate + p_.loop.k4.cwiseProduct(e_c);
-    unsaturated_ = B_inv_ * (M_ * accel + (eta[1] * N_ + F_) * eta);
+    const Vec2<Scalar> tau = B_inv_ * (M_ * accel + (eta[1] * N_ + F_) * eta);
+    if (!all_finite(tau)) {  // finite but huge speeds overflow ω N η
+      kinematic_.reset(last_command);
+      return fault_output(out, Status::fault_invalid_input);
+    }
+    unsaturated_ = tau;
     bool saturated = false;
     out.torque = saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated);
     out.command = kin_.command;
@@ -424,29 +440,33 @@ class NnComputedTorqueController final : public Controller<Scalar> {
   /// One period. Real-time safe.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
-    out.torque.setZero();
-    if (!valid_dt(dt)) return Status::fault_invalid_dt;
-    if (!all_finite(measured)) return Status::fault_invalid_input;
-    const Status s = kinematic_.step(ref, measured.template head<3>(), p_.gains, dt, kin_);
-    if (is_fault(s)) return s;
+    const Vec2<Scalar> last_command = kinematic_.last_command();
+    const Status s = detail::kinematic_step(kinematic_, ref, measured, p_.gains, dt, kin_);
+    if (is_fault(s)) return fault_output(out, s);
     const Vec2<Scalar> eta = measured.template tail<2>();
     const NnComputedTorqueLoop<Scalar>& c = p_.loop;
     typename Net::Input x;
     x << eta[0] / c.speed_scale, eta[1] / c.turn_scale, kin_.command[0] / c.speed_scale,
         kin_.command[1] / c.turn_scale, kin_.command_rate[0] / c.accel_scale, kin_.command_rate[1] / c.alpha_scale;
-    if (is_fault(net_.forward(x))) return Status::fault_invalid_input;
-    const Vec2<Scalar> e_c = kin_.command - eta;
-    e_w_ = body_to_wheel(p_.geometry, e_c);
-    robust_gain_ = c.k_z * (net_.weight_norm() + c.z_m);
-    unsaturated_ = net_.output() + c.k4.cwiseProduct(e_w_) + robust_gain_ * e_w_;  // − γ = + K_z(‖Ẑ‖+Z_M) e_w
+    const Vec2<Scalar> e_w = body_to_wheel(p_.geometry, Vec2<Scalar>(kin_.command - eta));
+    const Scalar robust_gain = c.k_z * (net_.weight_norm() + c.z_m);
+    // The network sees finite inputs but huge ones overflow its pre-activations,
+    // and huge speeds the feedback terms: a fault, and no state moves.
+    const bool net_ok = !is_fault(net_.forward(x));
+    const Vec2<Scalar> tau = net_.output() + c.k4.cwiseProduct(e_w) + robust_gain * e_w;  // − γ = + K_z(‖Ẑ‖+Z_M) e_w
+    if (!net_ok || !all_finite(tau)) {
+      kinematic_.reset(last_command);
+      return fault_output(out, Status::fault_invalid_input);
+    }
+    e_w_ = e_w;
+    robust_gain_ = robust_gain;
+    unsaturated_ = tau;
     bool saturated = false;
-    const Vec2<Scalar> tau = saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated);
-    if (!all_finite(tau)) return Status::fault_invalid_input;
-    out.torque = tau;
+    out.torque = saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated);
     out.command = kin_.command;
     out.error = kin_.error;
     out.gains = p_.gains.vector();
-    out.velocity_error = e_c;
+    out.velocity_error = kin_.command - eta;
     tuned_ = false;
     if (!saturated || c.learn_when_saturated) tuned_ = !is_fault(net_.tune(e_w_, dt, c.tuning));
     return saturated ? s | Status::torque_saturated : s;

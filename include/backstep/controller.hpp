@@ -88,12 +88,16 @@ class BacksteppingCore {
     const Vec2<Scalar> velocity = measured.template tail<2>();
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(velocity)) return fail(out, Status::fault_invalid_input);
+    const Vec2<Scalar> last_command = kinematic_.last_command();
     const Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
     if (is_fault(s)) return fail(out, s);
     const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
     const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);
     const Status sp = pd_.step(wheel_cmd, wheel_meas, dt, pd_out_);
-    if (is_fault(sp)) return fail(out, sp);
+    if (is_fault(sp)) {
+      kinematic_.reset(last_command);  // a faulted step leaves no trace in the rate limiter
+      return fail(out, sp);
+    }
     out.torque = pd_out_.torque;
     out.command = kin_.command;
     out.error = kin_.error;

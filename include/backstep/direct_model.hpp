@@ -65,6 +65,7 @@ class DirectModel {
     net_ = initial_;
     trained_ = p_.warmup_periods;  // a pre-trained model needs no warm-up
     pretrained_ = true;
+    pending_ = false;
   }
 
   /// Back to the initial weights. Real-time safe.
@@ -72,15 +73,22 @@ class DirectModel {
     net_ = initial_;
     has_input_ = false;
     have_jacobian_ = false;
+    pending_ = false;
     trained_ = pretrained_ ? p_.warmup_periods : 0;
     last_error_ = Scalar(0);
   }
 
   /// The input x̃ of the period that starts now. Real-time safe.
   void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>& measured) noexcept {
+    record_command(command, measured, HeadingRotation<Scalar>::of(measured[2]));
+  }
+  /// The same with cos θ, sin θ of the measured heading already known.
+  void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>& measured,
+                      const HeadingRotation<Scalar>& heading) noexcept {
     input_ << command[0] / p_.speed_scale, command[1] / p_.turn_scale, measured[3] / p_.speed_scale,
         measured[4] / p_.turn_scale;
     start_pose_ = measured.template head<3>();
+    start_heading_ = heading;
     has_input_ = true;
   }
 
@@ -88,34 +96,55 @@ class DirectModel {
   /// `measured`: predict, compute the Jacobian there, then learn the actual
   /// increment. Real-time safe; a fault leaves the weights unchanged.
   Status observe(const PlantState<Scalar>& measured, Scalar dt) noexcept {
+    const Status s = evaluate(measured, dt);
+    learn();
+    return s;
+  }
+
+  /// observe()'s first half: predict and compute the Jacobian at the last
+  /// period's input, and hold its target for learn(). The weights do not
+  /// move, so a caller whose step then faults just does not call learn().
+  /// Real-time safe.
+  Status evaluate(const PlantState<Scalar>& measured, Scalar dt) noexcept {
+    pending_ = false;
     if (!has_input_) return Status::ok;
     if (!valid_dt(dt)) return Status::fault_invalid_dt;
-    const typename Net::Output target = normalised_increment(start_pose_, measured.template head<3>(), dt);
-    if (!all_finite(target)) return Status::fault_invalid_input;
+    target_ = tracking_error(Vec3<Scalar>(measured.template head<3>()), start_pose_, start_heading_)
+                  .cwiseQuotient(output_scale(dt));  // normalised_increment(start_pose_, measured, dt)
+    if (!all_finite(target_)) return Status::fault_invalid_input;
     Status s = net_.forward(input_);
     if (is_fault(s)) return s;
-    last_error_ = (net_.output() - target).norm();
+    last_error_ = (net_.output() - target_).norm();
     s = net_.template jacobian_columns<0, 2>(jacobian_);
     have_jacobian_ = !is_fault(s);
-    if (p_.online) {
-      const Status st = net_.train(target);
-      if (!is_fault(st)) ++trained_;
-    }
+    pending_ = p_.online;
     return Status::ok;
+  }
+
+  /// observe()'s second half: one backprop step towards the target held by
+  /// the last evaluate() (at its activations: no forward() in between).
+  /// Real-time safe.
+  void learn() noexcept {
+    if (!pending_) return;
+    pending_ = false;
+    if (!is_fault(net_.train(target_))) ++trained_;
   }
 
   /// G = T_e ∂Δq/∂[v_c, ω_c] in physical units; zero (no adaptation) during
   /// the warm-up. Real-time safe.
   Mat32<Scalar> sensitivity(Scalar dt) const noexcept {
-    if (!have_jacobian_ || trained_ < p_.warmup_periods) return Mat32<Scalar>::Zero();
+    // A sample evaluated but not yet learnt counts: G is the same either way.
+    if (!have_jacobian_ || trained_ + int(pending_) < p_.warmup_periods) return Mat32<Scalar>::Zero();
     const Vec3<Scalar> out_scale = output_scale(dt);
     const Vec2<Scalar> in_scale(Scalar(1) / p_.speed_scale, Scalar(1) / p_.turn_scale);
     return out_scale.asDiagonal() * jacobian_ * in_scale.asDiagonal();
   }
 
   /// Predicted Δq (physical units) for commands and measured velocity.
-  /// Real-time safe (uses the network's activation buffers).
+  /// Real-time safe (uses the network's activation buffers, so a sample
+  /// evaluated and not yet learnt is dropped).
   Vec3<Scalar> predict(const Vec2<Scalar>& command, const Vec2<Scalar>& velocity, Scalar dt) noexcept {
+    pending_ = false;
     typename Net::Input x;
     x << command[0] / p_.speed_scale, command[1] / p_.turn_scale, velocity[0] / p_.speed_scale,
         velocity[1] / p_.turn_scale;
@@ -151,10 +180,12 @@ class DirectModel {
   Net initial_;
   typename Net::Input input_ = Net::Input::Zero();
   Vec3<Scalar> start_pose_ = Vec3<Scalar>::Zero();
+  HeadingRotation<Scalar> start_heading_;
   Eigen::Matrix<Scalar, 3, 2> jacobian_ = Eigen::Matrix<Scalar, 3, 2>::Zero();
+  typename Net::Output target_ = Net::Output::Zero();  ///< held by evaluate() for learn()
   Scalar last_error_ = Scalar(0);
   int trained_ = 0;
-  bool has_input_ = false, have_jacobian_ = false, pretrained_ = false;
+  bool has_input_ = false, have_jacobian_ = false, pretrained_ = false, pending_ = false;
 };
 
 }  // namespace backstep

@@ -89,13 +89,18 @@ Mat32<Scalar> kinematic_sensitivity(Scalar period) noexcept {
 /// Re-express G (robot frame at the start of a period) in the frame of the
 /// heading at its end, Δθ later: the error is measured in that frame.
 template <class Scalar>
-Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, Scalar heading_change) noexcept {
-  const Scalar c = std::cos(heading_change), s = std::sin(heading_change);
+Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, const HeadingRotation<Scalar>& heading_change) noexcept {
+  const Scalar c = heading_change.c, s = heading_change.s;
   Mat32<Scalar> out;
   out.row(0) = c * G.row(0) + s * G.row(1);
   out.row(1) = -s * G.row(0) + c * G.row(1);
   out.row(2) = G.row(2);
   return out;
+}
+
+template <class Scalar>
+Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, Scalar heading_change) noexcept {
+  return rotate_sensitivity(G, HeadingRotation<Scalar>::of(heading_change));
 }
 
 /// ∂v_c/∂α of Kanayama's law (paper eq. 25, "v_r sine θ" read as v_r sin e_θ).
@@ -161,6 +166,16 @@ class GainTuner {
     }
     if (p_.min_damping > Scalar(0)) s |= project_damping();
     return s;
+  }
+
+  /// What step() changes, to undo a step whose period then faulted.
+  struct State {
+    Vec3<Scalar> gains, gradient;
+  };
+  State state() const noexcept { return {gains_, gradient_}; }
+  void restore(const State& s) noexcept {
+    gains_ = s.gains;
+    gradient_ = s.gradient;
   }
 
   KanayamaGains<Scalar> gains() const noexcept { return KanayamaGains<Scalar>::from_vector(gains_); }

@@ -99,8 +99,11 @@ class KanayamaController {
     if (!all_finite(error) || !is_finite(ref.v) || !is_finite(ref.omega) || !(gains.k_x > 0) || !(gains.k_y > 0) ||
         !(gains.k_theta > 0) || !is_finite(gains.k_x + gains.k_y + gains.k_theta))
       return hold(out, Status::fault_invalid_input);
+    const Vec2<Scalar> unlimited = kanayama_law(error, ref.v, ref.omega, gains);
+    // Finite but huge errors or gains can overflow (Inf, or Inf·0 = NaN).
+    if (!all_finite(unlimited)) return hold(out, Status::fault_invalid_input);
     out.error = error;
-    out.unlimited = kanayama_law(out.error, ref.v, ref.omega, gains);
+    out.unlimited = unlimited;
     Status status = Status::ok;
     Vec2<Scalar> c = out.unlimited;
     const Vec2<Scalar> max_speed(limits_.v_max, limits_.omega_max);

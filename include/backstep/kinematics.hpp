@@ -111,12 +111,33 @@ Mat32<Scalar> arc_sensitivity(const Vec2<Scalar>& body_velocity, Scalar dt) noex
   return G;
 }
 
+/// cos θ and sin θ of a heading, computed once and passed on: a sincos costs
+/// about as much as the rest of a control step's kinematics together.
+template <class Scalar>
+struct HeadingRotation {
+  Scalar c = Scalar(1), s = Scalar(0);
+
+  static HeadingRotation of(Scalar theta) noexcept { return {std::cos(theta), std::sin(theta)}; }
+  /// cos and sin of (this heading − `from`'s), by angle subtraction.
+  HeadingRotation minus(const HeadingRotation& from) const noexcept {
+    return {c * from.c + s * from.s, s * from.c - c * from.s};
+  }
+};
+
+/// Pose error in the robot frame, e_p = T_e(θ) (q_r − q), heading wrapped
+/// (eq. 11), with cos θ, sin θ of the pose's heading given.
+template <class Scalar>
+Vec3<Scalar> tracking_error(const Vec3<Scalar>& reference, const Vec3<Scalar>& pose,
+                            const HeadingRotation<Scalar>& heading) noexcept {
+  const Scalar c = heading.c, s = heading.s;
+  const Scalar dx = reference[0] - pose[0], dy = reference[1] - pose[1];
+  return Vec3<Scalar>(c * dx + s * dy, -s * dx + c * dy, wrap_angle(reference[2] - pose[2]));
+}
+
 /// Pose error in the robot frame, e_p = T_e(θ) (q_r − q), heading wrapped (eq. 11).
 template <class Scalar>
 Vec3<Scalar> tracking_error(const Vec3<Scalar>& reference, const Vec3<Scalar>& pose) noexcept {
-  const Scalar c = std::cos(pose[2]), s = std::sin(pose[2]);
-  const Scalar dx = reference[0] - pose[0], dy = reference[1] - pose[1];
-  return Vec3<Scalar>(c * dx + s * dy, -s * dx + c * dy, wrap_angle(reference[2] - pose[2]));
+  return tracking_error(reference, pose, HeadingRotation<Scalar>::of(pose[2]));
 }
 
 }  // namespace backstep

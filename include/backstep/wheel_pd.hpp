@@ -68,17 +68,21 @@ class WheelPd {
     if (!valid_dt(dt)) return Status::fault_invalid_dt;
     if (!all_finite(wheel_speed_command) || !all_finite(wheel_speed)) return Status::fault_invalid_input;
     const Vec2<Scalar> e = wheel_speed_command - wheel_speed;
-    if (has_last_) {
-      // Backward-Euler discretisation of T_f ḋ + d = ė: stable for any dt.
-      rate_ = (p_.derivative_filter * rate_ + (e - last_error_)) / (p_.derivative_filter + dt);
-    }
+    // Backward-Euler discretisation of T_f ḋ + d = ė: stable for any dt.
+    const Vec2<Scalar> rate =
+        has_last_ ? Vec2<Scalar>((p_.derivative_filter * rate_ + (e - last_error_)) / (p_.derivative_filter + dt))
+                  : rate_;
+    const Vec2<Scalar> raw = p_.kp.cwiseProduct(e) + p_.kd.cwiseProduct(rate);
+    // Finite inputs can still overflow (float, |ω| near its maximum): a fault,
+    // and the filter keeps its state rather than an Inf it could not leave.
+    if (!all_finite(raw) || !all_finite(rate)) return Status::fault_invalid_input;
+    rate_ = rate;
     last_error_ = e;
     has_last_ = true;
     out.error = e;
     out.error_rate = rate_;
     bool saturated = false;
-    out.torque = saturate_torque(Vec2<Scalar>(p_.kp.cwiseProduct(e) + p_.kd.cwiseProduct(rate_)), p_.torque_max,
-                                 p_.curvature_keeping, &saturated);
+    out.torque = saturate_torque(raw, p_.torque_max, p_.curvature_keeping, &saturated);
     return saturated ? Status::torque_saturated : Status::ok;
   }
 
