@@ -277,7 +277,14 @@ class ReducedDynamics {
 
   /// [v̇, ω̇] for body velocity η and net wheel torque τ. Real-time safe.
   Vec2<Scalar> acceleration(const Vec2<Scalar>& eta, const Vec2<Scalar>& wheel_torque) const noexcept {
-    return B_acc_ * wheel_torque - (eta[1] * N_acc_ + F_acc_) * eta;
+    return acceleration_from_input(eta, input_acceleration(wheel_torque));
+  }
+  /// The torque's part of the acceleration, M̄⁻¹ B̄ τ: an integrator holding τ
+  /// over a period computes it once. Real-time safe.
+  Vec2<Scalar> input_acceleration(const Vec2<Scalar>& wheel_torque) const noexcept { return B_acc_ * wheel_torque; }
+  /// [v̇, ω̇] from that part and η: u − M̄⁻¹ (ω N + F̄) η. Real-time safe.
+  Vec2<Scalar> acceleration_from_input(const Vec2<Scalar>& eta, const Vec2<Scalar>& input) const noexcept {
+    return input - (eta[1] * N_acc_ + F_acc_) * eta;
   }
 
   const RobotParams<Scalar>& params() const noexcept { return params_; }

@@ -74,7 +74,7 @@ class Plant {
   /// ṡ = [v cos θ, v sin θ, ω, v̇, ω̇] with the motor torque τ plus the
   /// disturbance at time t. Real-time safe.
   PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, const Vec2<Scalar>& motor_torque) const noexcept {
-    return derivative(t, s, std::cos(s[2]), std::sin(s[2]), motor_torque);
+    return derivative(t, s, std::cos(s[2]), std::sin(s[2]), motor_torque, dynamics_.input_acceleration(motor_torque));
   }
 
   /// Advance `state` over [t, t + dt] with the motor torque held constant
@@ -82,32 +82,38 @@ class Plant {
   /// afterwards. Real-time safe. On a non-finite input or dt ≤ 0 the state
   /// is unchanged.
   ///
-  /// Each substep evaluates sin θ and cos θ once; the three later stages,
-  /// whose headings differ by δ = O(h ω), get theirs by angle addition with
-  /// Taylor series of sin δ and cos δ (exact to round-off for |δ| < 0.1,
-  /// std::sin/cos beyond). That removes three quarters of the period's
-  /// trigonometry, which otherwise is most of its cost.
+  /// One sin θ, cos θ per period: every later stage and substep, whose
+  /// heading differs from a known one by δ = O(h ω), gets its own by angle
+  /// addition with Taylor series of sin δ and cos δ (exact to round-off for
+  /// |δ| < 0.1, std::sin/cos beyond). Trigonometry was most of the cost;
+  /// the carried cos, sin drift from cos θ, sin θ by a few ulp a period.
+  /// M̄⁻¹ B̄ τ is also computed once, τ being held.
   Status step(PlantState<Scalar>& state, const Vec2<Scalar>& motor_torque, Scalar t, Scalar dt,
               int substeps) const noexcept {
     if (!valid_dt(dt) || substeps < 1) return Status::fault_invalid_dt;
     if (!all_finite(state) || !all_finite(motor_torque) || !is_finite(t)) return Status::fault_invalid_input;
     const Scalar h = dt / Scalar(substeps), half = h / Scalar(2);
+    const Vec2<Scalar> u = dynamics_.input_acceleration(motor_torque);
     PlantState<Scalar> x = state;
+    Scalar c = std::cos(x[2]), sn = std::sin(x[2]);
     for (int i = 0; i < substeps; ++i) {
       const Scalar ti = t + Scalar(i) * h;
-      const Scalar c = std::cos(x[2]), sn = std::sin(x[2]);
       Scalar c2, s2;
-      const PlantState<Scalar> k1 = derivative(ti, x, c, sn, motor_torque);
+      const PlantState<Scalar> k1 = derivative(ti, x, c, sn, motor_torque, u);
       const PlantState<Scalar> x2 = x + half * k1;
       rotate(c, sn, x2[2] - x[2], c2, s2);
-      const PlantState<Scalar> k2 = derivative(ti + half, x2, c2, s2, motor_torque);
+      const PlantState<Scalar> k2 = derivative(ti + half, x2, c2, s2, motor_torque, u);
       const PlantState<Scalar> x3 = x + half * k2;
       rotate(c, sn, x3[2] - x[2], c2, s2);
-      const PlantState<Scalar> k3 = derivative(ti + half, x3, c2, s2, motor_torque);
+      const PlantState<Scalar> k3 = derivative(ti + half, x3, c2, s2, motor_torque, u);
       const PlantState<Scalar> x4 = x + h * k3;
       rotate(c, sn, x4[2] - x[2], c2, s2);
-      const PlantState<Scalar> k4 = derivative(ti + h, x4, c2, s2, motor_torque);
+      const PlantState<Scalar> k4 = derivative(ti + h, x4, c2, s2, motor_torque, u);
+      const Scalar theta = x[2];
       x += (h / Scalar(6)) * (k1 + Scalar(2) * (k2 + k3) + k4);
+      rotate(c, sn, x[2] - theta, c2, s2);
+      c = c2;
+      sn = s2;
     }
     if (!all_finite(x)) return Status::fault_invalid_input;
     x[2] = wrap_angle(x[2]);
@@ -119,13 +125,14 @@ class Plant {
   const ReducedDynamics<Scalar>& dynamics() const noexcept { return dynamics_; }
 
  private:
+  /// ṡ with cos θ, sin θ given and u = M̄⁻¹ B̄ τ of the motor torque.
   PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, Scalar cos_theta, Scalar sin_theta,
-                                const Vec2<Scalar>& motor_torque) const noexcept {
+                                const Vec2<Scalar>& motor_torque, const Vec2<Scalar>& u) const noexcept {
     const Vec2<Scalar> eta = s.template tail<2>();
     // Without a disturbance skip its two sines: this runs 40 times a period.
     const Vec2<Scalar> acc =
         disturbed_ ? dynamics_.acceleration(eta, motor_torque + params_.disturbance.at(t))
-                   : dynamics_.acceleration(eta, motor_torque);
+                   : dynamics_.acceleration_from_input(eta, u);
     PlantState<Scalar> ds;
     ds << eta[0] * cos_theta, eta[0] * sin_theta, eta[1], acc[0], acc[1];
     return ds;
@@ -135,9 +142,13 @@ class Plant {
   static void rotate(Scalar c, Scalar s, Scalar d, Scalar& c_out, Scalar& s_out) noexcept {
     Scalar cd, sd;
     if (std::abs(d) < Scalar(0.1)) {
+      // Terms to d⁸ and d⁹ (the next are below 1e-20): Horner with the
+      // inverse factorials as constants, so no division.
       const Scalar d2 = d * d;
-      cd = Scalar(1) - d2 / 2 * (Scalar(1) - d2 / 12 * (Scalar(1) - d2 / 30 * (Scalar(1) - d2 / 56)));
-      sd = d * (Scalar(1) - d2 / 6 * (Scalar(1) - d2 / 20 * (Scalar(1) - d2 / 42 * (Scalar(1) - d2 / 72))));
+      cd = Scalar(1) -
+           d2 * (Scalar(1.0 / 2) - d2 * (Scalar(1.0 / 24) - d2 * (Scalar(1.0 / 720) - d2 * Scalar(1.0 / 40320))));
+      sd = d * (Scalar(1) -
+                d2 * (Scalar(1.0 / 6) - d2 * (Scalar(1.0 / 120) - d2 * (Scalar(1.0 / 5040) - d2 * Scalar(1.0 / 362880)))));
     } else {
       cd = std::cos(d);
       sd = std::sin(d);

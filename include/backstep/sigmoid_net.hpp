@@ -46,6 +46,7 @@
 #pragma once
 
 #include "backstep/types.hpp"
+#include "backstep/vector_exp.hpp"
 
 #include <Eigen/Core>
 
@@ -138,13 +139,6 @@ Scalar parse_scalar(const char* s, char** end) noexcept {
   } else {
     return Scalar(std::strtold(s, end));
   }
-}
-
-/// All entries finite, as one vectorisable reduction (x·0 is 0 or NaN).
-template <class Derived>
-bool all_finite_fast(const Eigen::MatrixBase<Derived>& m) noexcept {
-  using S = typename Derived::Scalar;
-  return (m.derived().array() * S(0)).sum() == S(0);
 }
 
 inline bool is_blank(char c) noexcept { return c == ' ' || c == '\t' || c == '\r'; }
@@ -387,14 +381,18 @@ class SigmoidNet {
     b_.noalias() = V_.lazyProduct(xbar_);
     // σ(b) = 1/(1+e^(−b)): e^(−b) = +inf gives 0, e^(−b) = 0 gives 1, never NaN.
     zbar_(0) = Scalar(1);
-    zbar_.template tail<Hidden>() = (Scalar(1) + (-b_.array()).exp()).inverse().matrix();
+    Eigen::Array<Scalar, Hidden, 1> e_minus_b;
+    detail::exp_negated<Scalar, Hidden>(b_.data(), e_minus_b.data());
+    zbar_.template tail<Hidden>() = (Scalar(1) + e_minus_b).inverse().matrix();
     dsig_ = (zbar_.template tail<Hidden>().array() *
              (Scalar(1) - zbar_.template tail<Hidden>().array())).matrix();
     a_.noalias() = W_.lazyProduct(zbar_);
     if constexpr (Kind == OutputKind::linear) {
       y_ = a_;
     } else {
-      const Eigen::Array<Scalar, Out, 1> s = (Scalar(1) + (-a_.array()).exp()).inverse();
+      Eigen::Array<Scalar, Out, 1> e_minus_a;
+      detail::exp_negated<Scalar, Out>(a_.data(), e_minus_a.data());
+      const Eigen::Array<Scalar, Out, 1> s = (Scalar(1) + e_minus_a).inverse();
       y_ = (lo_.array() + span_.array() * s).matrix();
       dout_ = (span_.array() * s * (Scalar(1) - s)).matrix();
     }
@@ -459,7 +457,7 @@ class SigmoidNet {
     if (valid_ && all_finite(target) && backprop(target, d_out, d_h)) {
       dW.noalias() = d_out * zbar_.transpose();
       dV.noalias() = d_h * xbar_.transpose();
-      if (detail::all_finite_fast(dV) && detail::all_finite_fast(dW)) return Status::ok;
+      if (all_finite(dV) && all_finite(dW)) return Status::ok;
     }
     dV.setZero();
     dW.setZero();
@@ -664,7 +662,7 @@ class SigmoidNet {
     d_h = d_out(0) * W_.row(0).template tail<Hidden>().transpose();
     for (int o = 1; o < Out; ++o) d_h += d_out(o) * W_.row(o).template tail<Hidden>().transpose();
     d_h.array() *= dsig_.array();
-    return detail::all_finite_fast(d_h);
+    return all_finite(d_h);
   }
 
   bool parse(const std::string& text, std::string& msg) {

@@ -76,8 +76,10 @@ bool is_finite(Scalar a) noexcept {
 
 template <class Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
-  // (m - m) is zero only for finite entries; NaN and Inf give NaN.
-  return ((m.derived().array() - m.derived().array()) == 0).all();
+  // (m − m) is zero only for finite entries, NaN and Inf give NaN, so the
+  // sum is zero exactly when all are finite: one branch-free, vectorised
+  // reduction (.all() would branch per entry).
+  return (m.derived().array() - m.derived().array()).sum() == 0;
 }
 
 template <class Scalar>

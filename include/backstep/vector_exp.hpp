@@ -1,0 +1,95 @@
+// Floor 1: e^x over a fixed-size block of doubles, two at a time with the
+// x86-64 baseline instruction set (SSE2).
+//
+// Why not Eigen's .exp(): for double it rebuilds 2^n with a generic ldexp
+// (four factors) and rounds with an emulated floor, SSE2 having neither, and
+// its rational approximation ends in a division; that was half the cost of a
+// SigmoidNet forward pass. Here the rounding is the 1.5·2^52 trick, 2^n is
+// built with the 64-bit integer add and shift SSE2 has, the reduction is
+// Cody–Waite's and the polynomial is Taylor's to a degree where its
+// truncation is below one ulp:
+//
+//     n = round(x / ln 2),  r = x − n ln2_hi − n ln2_lo,  |r| ≤ ln 2 / 2
+//     e^x = 2^(n−1) · 2 · Σ_{k≤13} r^k / k!,   truncation ≤ 4e-18 (relative)
+//
+// Measured against a long-double exp (test_vector_exp.cpp): under 2 ulp
+// for x ≥ −708. Special values as std::exp: x above ln(max) and +Inf give
+// +Inf, −Inf gives 0, NaN gives NaN; below x = −1021.5 ln 2 ≈ −708.05 the
+// result is 0 where exp would give a number below 4.5e-308.
+//
+// Float, and targets without SSE2 (the firmware build), use Eigen's .exp(),
+// which is already fast there (its float version has the integer
+// instructions it needs). Real-time safe: no libm call, no branch on data.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <type_traits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define BACKSTEP_SSE2_EXP 1
+#else
+#define BACKSTEP_SSE2_EXP 0
+#endif
+
+namespace backstep {
+namespace detail {
+
+#if BACKSTEP_SSE2_EXP
+/// e^x for two doubles (see the file comment).
+inline __m128d exp_pd(__m128d x) noexcept {
+  // Clamp to where n ∈ [−1022, 1024]: beyond ln(max), p·2^1024 overflows to
+  // +Inf by itself; at n = −1022 the exponent field of 2^(n−1) is 0, so the
+  // result is 0. MINPD/MAXPD return their second operand when one is NaN:
+  // the bound goes first so that a NaN x stays NaN.
+  __m128d xc = _mm_min_pd(_mm_set1_pd(710.0), x);
+  xc = _mm_max_pd(_mm_set1_pd(-708.7), xc);
+  // t − 1.5·2^52 is round(x log2 e), and the low bits of t hold it as an integer.
+  const __m128d round = _mm_set1_pd(6755399441055744.0);
+  const __m128d t = _mm_add_pd(_mm_mul_pd(xc, _mm_set1_pd(1.4426950408889634)), round);
+  const __m128d n = _mm_sub_pd(t, round);
+  const __m128i k = _mm_sub_epi64(_mm_castpd_si128(t), _mm_castpd_si128(round));
+  // ln2_hi has 16 significant bits, so n·ln2_hi is exact.
+  __m128d r = _mm_sub_pd(xc, _mm_mul_pd(n, _mm_set1_pd(0.693145751953125)));
+  r = _mm_sub_pd(r, _mm_mul_pd(n, _mm_set1_pd(1.4286068203094172e-06)));
+  // Σ r^k / k!, k ≤ 13, by Horner.
+  static constexpr double c[14] = {
+      1.0, 1.0, 0.5, 0.16666666666666666,
+      0.041666666666666664, 0.008333333333333333, 0.001388888888888889, 0.0001984126984126984,
+      2.48015873015873e-05, 2.7557319223985893e-06, 2.755731922398589e-07, 2.505210838544172e-08,
+      2.08767569878681e-09, 1.6059043836821613e-10,
+  };
+  __m128d p = _mm_set1_pd(c[13]);
+  for (int i = 12; i >= 0; --i) p = _mm_add_pd(_mm_mul_pd(p, r), _mm_set1_pd(c[i]));
+  // 2^(n−1) from its exponent field (n − 1 + 1023) << 52, then · 2: n = 1024 fits.
+  const __m128i field = _mm_slli_epi64(_mm_add_epi64(k, _mm_set1_epi64x(1022)), 52);
+  return _mm_mul_pd(_mm_mul_pd(p, _mm_castsi128_pd(field)), _mm_set1_pd(2.0));
+}
+#endif
+
+/// out[i] = e^(−x[i]) for i < N (the sigmoid's exponential). Aliasing x
+/// and out is allowed.
+template <class Scalar, int N>
+inline void exp_negated(const Scalar* x, Scalar* out) noexcept {
+  static_assert(std::is_floating_point_v<Scalar>, "exp_negated needs a floating-point Scalar");
+#if BACKSTEP_SSE2_EXP
+  if constexpr (std::is_same_v<Scalar, double>) {
+    const __m128d sign = _mm_set1_pd(-0.0);
+    int i = 0;
+    for (; i + 2 <= N; i += 2) _mm_storeu_pd(out + i, exp_pd(_mm_xor_pd(_mm_loadu_pd(x + i), sign)));
+    if (i < N) {  // odd N: the last one alone
+      double last[2] = {-x[i], 0.0};
+      _mm_storeu_pd(last, exp_pd(_mm_loadu_pd(last)));
+      out[i] = last[0];
+    }
+    return;
+  }
+#endif
+  using Block = Eigen::Array<Scalar, N, 1>;
+  Eigen::Map<Block> result(out);
+  result = (-Eigen::Map<const Block>(x)).exp();
+}
+
+}  // namespace detail
+}  // namespace backstep
