@@ -107,7 +107,9 @@ Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, Scalar heading_change) 
 template <class Scalar>
 Mat23<Scalar> command_gain_sensitivity(const Vec3<Scalar>& e, Scalar v_r) noexcept {
   Mat23<Scalar> D;
-  D << e[0], Scalar(0), Scalar(0), Scalar(0), v_r * e[1], v_r * std::sin(e[2]);
+  Scalar s, c;
+  sin_cos(e[2], s, c);  // as kanayama_law
+  D << e[0], Scalar(0), Scalar(0), Scalar(0), v_r * e[1], v_r * s;
   return D;
 }
 

@@ -59,8 +59,9 @@ Scalar kanayama_lyapunov(const Vec3<Scalar>& e, Scalar k_y) noexcept {
 /// Kanayama's law without limits: [v_c, ω_c] from e_p, the reference speeds and the gains.
 template <class Scalar>
 Vec2<Scalar> kanayama_law(const Vec3<Scalar>& e, Scalar v_r, Scalar omega_r, const KanayamaGains<Scalar>& k) noexcept {
-  return Vec2<Scalar>(v_r * std::cos(e[2]) + k.k_x * e[0],
-                      omega_r + v_r * (k.k_y * e[1] + k.k_theta * std::sin(e[2])));
+  Scalar s, c;
+  sin_cos(e[2], s, c);  // e_θ is small while tracking: no libm call then
+  return Vec2<Scalar>(v_r * c + k.k_x * e[0], omega_r + v_r * (k.k_y * e[1] + k.k_theta * s));
 }
 
 template <class Scalar>

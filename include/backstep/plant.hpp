@@ -141,18 +141,7 @@ class Plant {
   /// cos(θ + δ), sin(θ + δ) from cos θ, sin θ.
   static void rotate(Scalar c, Scalar s, Scalar d, Scalar& c_out, Scalar& s_out) noexcept {
     Scalar cd, sd;
-    if (std::abs(d) < Scalar(0.1)) {
-      // Terms to d⁸ and d⁹ (the next are below 1e-20): Horner with the
-      // inverse factorials as constants, so no division.
-      const Scalar d2 = d * d;
-      cd = Scalar(1) -
-           d2 * (Scalar(1.0 / 2) - d2 * (Scalar(1.0 / 24) - d2 * (Scalar(1.0 / 720) - d2 * Scalar(1.0 / 40320))));
-      sd = d * (Scalar(1) -
-                d2 * (Scalar(1.0 / 6) - d2 * (Scalar(1.0 / 120) - d2 * (Scalar(1.0 / 5040) - d2 * Scalar(1.0 / 362880)))));
-    } else {
-      cd = std::cos(d);
-      sd = std::sin(d);
-    }
+    sin_cos(d, sd, cd);
     c_out = c * cd - s * sd;
     s_out = s * cd + c * sd;
   }

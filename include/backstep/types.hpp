@@ -58,6 +58,24 @@ constexpr bool is_fault(Status s) noexcept {
   return has(s, Status::fault_invalid_input) || has(s, Status::fault_invalid_dt);
 }
 
+/// sin a and cos a. For |a| < 0.1, the common case of a heading error or a
+/// heading change over one step, Taylor series to a⁹ and a⁸ (the next terms
+/// are below 3e-17 relative) with constant coefficients, no libm call;
+/// std::sin/cos beyond. Agrees with std::sin/cos to an ulp or two.
+template <class Scalar>
+void sin_cos(Scalar a, Scalar& sin_a, Scalar& cos_a) noexcept {
+  if (std::abs(a) < Scalar(0.1)) {
+    const Scalar a2 = a * a;
+    cos_a = Scalar(1) -
+            a2 * (Scalar(1.0 / 2) - a2 * (Scalar(1.0 / 24) - a2 * (Scalar(1.0 / 720) - a2 * Scalar(1.0 / 40320))));
+    sin_a = a * (Scalar(1) -
+                 a2 * (Scalar(1.0 / 6) - a2 * (Scalar(1.0 / 120) - a2 * (Scalar(1.0 / 5040) - a2 * Scalar(1.0 / 362880)))));
+  } else {
+    sin_a = std::sin(a);
+    cos_a = std::cos(a);
+  }
+}
+
 /// Wrap an angle to (−π, π].
 template <class Scalar>
 Scalar wrap_angle(Scalar a) noexcept {

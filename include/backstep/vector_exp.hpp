@@ -53,15 +53,25 @@ inline __m128d exp_pd(__m128d x) noexcept {
   // ln2_hi has 16 significant bits, so n·ln2_hi is exact.
   __m128d r = _mm_sub_pd(xc, _mm_mul_pd(n, _mm_set1_pd(0.693145751953125)));
   r = _mm_sub_pd(r, _mm_mul_pd(n, _mm_set1_pd(1.4286068203094172e-06)));
-  // Σ r^k / k!, k ≤ 13, by Horner.
+  // Σ r^k / k!, k ≤ 13.
   static constexpr double c[14] = {
       1.0, 1.0, 0.5, 0.16666666666666666,
       0.041666666666666664, 0.008333333333333333, 0.001388888888888889, 0.0001984126984126984,
       2.48015873015873e-05, 2.7557319223985893e-06, 2.755731922398589e-07, 2.505210838544172e-08,
       2.08767569878681e-09, 1.6059043836821613e-10,
   };
-  __m128d p = _mm_set1_pd(c[13]);
-  for (int i = 12; i >= 0; --i) p = _mm_add_pd(_mm_mul_pd(p, r), _mm_set1_pd(c[i]));
+  // Estrin's scheme, not Horner's: the chain of dependent operations is
+  // 12 deep instead of 26, and a control step waits on this chain. The
+  // leading 1 + r is added last, so the small terms do not lose to its
+  // rounding (Horner's accuracy: under 2 ulp).
+  auto lin = [&](int i) { return _mm_add_pd(_mm_set1_pd(c[i]), _mm_mul_pd(_mm_set1_pd(c[i + 1]), r)); };
+  const __m128d r2 = _mm_mul_pd(r, r), r4 = _mm_mul_pd(r2, r2);
+  const __m128d q1 = _mm_add_pd(lin(4), _mm_mul_pd(r2, lin(6)));    // Σ_{4..7} / r⁴
+  const __m128d q2 = _mm_add_pd(lin(8), _mm_mul_pd(r2, lin(10)));   // Σ_{8..11} / r⁸
+  const __m128d s1 = _mm_add_pd(q2, _mm_mul_pd(r4, lin(12)));       // Σ_{8..13} / r⁸
+  const __m128d high = _mm_mul_pd(r4, _mm_add_pd(q1, _mm_mul_pd(r4, s1)));  // Σ_{4..13}
+  const __m128d tail = _mm_add_pd(_mm_mul_pd(r2, lin(2)), high);  // Σ_{2..13}
+  const __m128d p = _mm_add_pd(_mm_set1_pd(1.0), _mm_add_pd(r, tail));
   // 2^(n−1) from its exponent field (n − 1 + 1023) << 52, then · 2: n = 1024 fits.
   const __m128i field = _mm_slli_epi64(_mm_add_epi64(k, _mm_set1_epi64x(1022)), 52);
   return _mm_mul_pd(_mm_mul_pd(p, _mm_castsi128_pd(field)), _mm_set1_pd(2.0));
