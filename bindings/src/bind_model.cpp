@@ -73,7 +73,8 @@ void bind_kinematics(py::module_& m) {
         "T_e(theta), 3x3: rotates a world-frame vector into the robot frame.");
   m.def("integrate_arc", &integrate_arc<S>, py::arg("pose"), py::arg("body_velocity"), py::arg("dt"),
         "Exact-arc odometry: the pose [x, y, theta] after moving with constant [v, omega] for dt seconds.");
-  m.def("tracking_error", &tracking_error<S>, py::arg("reference"), py::arg("pose"),
+  m.def("tracking_error", py::overload_cast<const Vec3<S>&, const Vec3<S>&>(&tracking_error<S>), py::arg("reference"),
+        py::arg("pose"),
         "e_p = T_e(theta) (q_r - q), heading wrapped: [e_x, e_y, e_theta].");
 }
 

@@ -55,6 +55,65 @@ void bind_optional_sections(py::class_<CC>& cc) {
                      "adaptive-nn's start weights in SigmoidNet's text format ('' = pre-train)");
 }
 
+/// controller.computed_torque, controller.nn_computed_torque and the
+/// identification run (controller.direct_model.pretrain in YAML): their
+/// types and ControllerConfig's attributes.
+template <class CC>
+void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
+  using CT = ComputedTorqueLoop<S>;
+  py::class_<CT>(m, "ComputedTorqueLoop", "The inner loop of computed-torque (controller.computed_torque).")
+      .def(py::init<>())
+      .def_readwrite("k4", &CT::k4, "K4 = diag(k4_v, k4_omega) [1/s], the velocity error's decay rates")
+      .def_readwrite("model_viscous_friction", &CT::model_viscous_friction,
+                     "viscous wheel friction b_w the model assumes [N m s/rad]; 0 = none")
+      .def("validate", [](const CT& p) { check(p.validate()); });
+
+  using FL = FierroLewisTuning<S>;
+  py::class_<FL>(m, "FierroLewisTuning", "Learning rates and bounds of the network's tuning law.")
+      .def(py::init<>())
+      .def_readwrite("f", &FL::f, "F = f I, output layer [N m/rad]")
+      .def_readwrite("g", &FL::g, "G = g I, hidden layer [1/(N m rad)]")
+      .def_readwrite("kappa", &FL::kappa, "e-modification [s/rad]")
+      .def_readwrite("w_max", &FL::w_max, "projection bound ||W||_F [N m]")
+      .def_readwrite("v_max", &FL::v_max, "projection bound ||V||_F [-]")
+      .def("validate", [](const FL& p) { check(p.validate()); });
+
+  using NT = NnComputedTorqueLoop<S>;
+  py::class_<NT>(m, "NnComputedTorqueLoop",
+                 "Network, tuning law and wheel gain of nn-computed-torque (controller.nn_computed_torque).")
+      .def(py::init<>())
+      .def_readwrite("k4", &NT::k4, "K_w = diag(k_R, k_L) [N m s/rad] on the wheel-speed error")
+      .def_readwrite("tuning", &NT::tuning)
+      .def_readwrite("k_z", &NT::k_z, "K_z [N m s/rad] of the robust term")
+      .def_readwrite("z_m", &NT::z_m, "Z_M [-] of the robust term")
+      .def_readwrite("speed_scale", &NT::speed_scale, "v_s [m/s]")
+      .def_readwrite("turn_scale", &NT::turn_scale, "omega_s [rad/s]")
+      .def_readwrite("accel_scale", &NT::accel_scale, "a_s [m/s^2]")
+      .def_readwrite("alpha_scale", &NT::alpha_scale, "alpha_s [rad/s^2]")
+      .def_readwrite("seed", &NT::seed, "V's initialisation")
+      .def_readwrite("init_scale", &NT::init_scale, "V uniform +-init_scale; 0 = 1/sqrt(6)")
+      .def_readwrite("learn_when_saturated", &NT::learn_when_saturated, "tune also while a torque saturates")
+      .def("validate", [](const NT& p) { check(p.validate()); });
+
+  using EX = ExcitationParams<S>;
+  py::class_<EX>(m, "ExcitationParams",
+                 "The identification run that pre-trains adaptive-nn's network (controller.direct_model.pretrain).")
+      .def(py::init<>())
+      .def_readwrite("duration", &EX::duration, "[s] of excitation")
+      .def_readwrite("speed_amplitude", &EX::speed_amplitude, "fraction of the model's speed scale")
+      .def_readwrite("turn_amplitude", &EX::turn_amplitude, "fraction of the model's turn scale")
+      .def_readwrite("hold_min", &EX::hold_min, "[s]")
+      .def_readwrite("hold_max", &EX::hold_max, "[s]")
+      .def_readwrite("seed", &EX::seed)
+      .def_readwrite("epochs", &EX::epochs, "passes of SGD over the shuffled data")
+      .def_readwrite("learning_rate", &EX::learning_rate, "offline SGD step")
+      .def("validate", [](const EX& p) { check(p.validate()); });
+
+  cc.def_readwrite("computed_torque", &CC::computed_torque, "K4 and nominal friction of computed-torque")
+      .def_readwrite("nn_computed_torque", &CC::nn_computed_torque, "network, tuning law and K_w of nn-computed-torque")
+      .def_readwrite("excitation", &CC::excitation, "adaptive-nn's identification run (pre-training)");
+}
+
 // ---------------------------------------------------------------------------
 // ConfigError: a ValueError subclass carrying file, line, key and detail.
 PyObject* g_config_error = nullptr;
@@ -125,9 +184,7 @@ void bind_config(py::module_& m) {
       .def_readwrite("type", &CC::type, "one of controller_types()")
       .def_readwrite("backstepping", &CC::backstepping, "gains, limits, wheel_pd (geometry: the nominal robot's)");
   bind_optional_sections(cc);
-  // >>> The sections of the computed-torque controllers (controller.computed_torque,
-  // controller.nn_computed_torque) and of the identification run (controller.excitation)
-  // are not bound yet: set them in the YAML or with overrides.
+  bind_controller_sections(m, cc);
 
   using SC = ScenarioConfig;
   py::class_<SC>(m, "ScenarioConfig",

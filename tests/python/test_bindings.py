@@ -177,3 +177,44 @@ def test_sigmoid_net_bindings():
     np.testing.assert_array_equal(copy.W, net.W)
     with pytest.raises(ValueError, match="from_text"):
         copy.from_text("not a network")
+
+
+def test_computed_torque_and_excitation_sections_are_the_yaml_keys(scenarios):
+    """controller.computed_torque, .nn_computed_torque and the pre-training run
+    are attributes of ControllerConfig, the same parameters as their YAML keys."""
+    base = backstep.load_scenario(str(scenarios / "circular.yaml"))
+    cc = base.controller
+    assert isinstance(cc.computed_torque, backstep.ComputedTorqueLoop)
+    assert isinstance(cc.nn_computed_torque, backstep.NnComputedTorqueLoop)
+    assert isinstance(cc.nn_computed_torque.tuning, backstep.FierroLewisTuning)
+    assert isinstance(cc.excitation, backstep.ExcitationParams)
+    assert list(cc.computed_torque.k4) == [30.0, 30.0]
+    assert cc.nn_computed_torque.tuning.f == 10.0
+    assert cc.excitation.epochs == 30
+
+    by_attribute = base.copy()
+    by_attribute.duration = 3.0
+    ct = by_attribute.controller.computed_torque
+    ct.k4 = [50.0, 40.0]
+    nn = by_attribute.controller.nn_computed_torque
+    nn.tuning.f = 20.0
+    nn.k_z = 0.05
+    by_attribute.controller.computed_torque = ct
+    by_attribute.controller.nn_computed_torque = nn
+    keys = {"duration": 3.0, "controller.computed_torque.k4_v": 50, "controller.computed_torque.k4_omega": 40,
+            "controller.nn_computed_torque.learning_rate_w": 20, "controller.nn_computed_torque.k_z": 0.05}
+    for controller in ("computed-torque", "nn-computed-torque"):
+        a = backstep.simulate(by_attribute, controller)
+        b = backstep.simulate(scenarios / "circular.yaml", controller, keys)
+        c = backstep.simulate(scenarios / "circular.yaml", controller, {"duration": 3.0})
+        np.testing.assert_array_equal(a.log.array, b.log.array)
+        assert not np.array_equal(a.log.array, c.log.array), controller  # the change mattered
+
+    bad = backstep.ComputedTorqueLoop()
+    bad.k4 = [0.0, 1.0]
+    with pytest.raises(ValueError, match="k4_v"):
+        bad.validate()
+    ex = backstep.ExcitationParams()
+    ex.hold_max = ex.hold_min / 2
+    with pytest.raises(ValueError, match="hold_max"):
+        ex.validate()

@@ -9,7 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BacksteppingParams', 'CircularTrajectory', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'Plant', 'PlantParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'Plant', 'PlantParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -1197,6 +1197,14 @@ class ControllerConfig:
     def backstepping(self, arg0: BacksteppingParams) -> None:
         ...
     @property
+    def computed_torque(self) -> ComputedTorqueLoop:
+        """
+        K4 and nominal friction of computed-torque
+        """
+    @computed_torque.setter
+    def computed_torque(self, arg0: ComputedTorqueLoop) -> None:
+        ...
+    @property
     def direct_model(self) -> DirectModelParams:
         """
         the network of adaptive-nn (controller.direct_model)
@@ -1211,6 +1219,22 @@ class ControllerConfig:
         """
     @direct_model_weights_text.setter
     def direct_model_weights_text(self, arg0: str) -> None:
+        ...
+    @property
+    def excitation(self) -> ExcitationParams:
+        """
+        adaptive-nn's identification run (pre-training)
+        """
+    @excitation.setter
+    def excitation(self, arg0: ExcitationParams) -> None:
+        ...
+    @property
+    def nn_computed_torque(self) -> NnComputedTorqueLoop:
+        """
+        network, tuning law and K_w of nn-computed-torque
+        """
+    @nn_computed_torque.setter
+    def nn_computed_torque(self, arg0: NnComputedTorqueLoop) -> None:
         ...
     @property
     def nn_learning_rate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
@@ -1235,6 +1259,237 @@ class ControllerConfig:
         """
     @type.setter
     def type(self, arg0: str) -> None:
+        ...
+class ComputedTorqueLoop:
+    """
+    The inner loop of computed-torque (controller.computed_torque).
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def k4(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        K4 = diag(k4_v, k4_omega) [1/s], the velocity error's decay rates
+        """
+    @k4.setter
+    def k4(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def model_viscous_friction(self) -> float:
+        """
+        viscous wheel friction b_w the model assumes [N m s/rad]; 0 = none
+        """
+    @model_viscous_friction.setter
+    def model_viscous_friction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class FierroLewisTuning:
+    """
+    Learning rates and bounds of the network's tuning law.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def f(self) -> float:
+        """
+        F = f I, output layer [N m/rad]
+        """
+    @f.setter
+    def f(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def g(self) -> float:
+        """
+        G = g I, hidden layer [1/(N m rad)]
+        """
+    @g.setter
+    def g(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def kappa(self) -> float:
+        """
+        e-modification [s/rad]
+        """
+    @kappa.setter
+    def kappa(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def v_max(self) -> float:
+        """
+        projection bound ||V||_F [-]
+        """
+    @v_max.setter
+    def v_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def w_max(self) -> float:
+        """
+        projection bound ||W||_F [N m]
+        """
+    @w_max.setter
+    def w_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class NnComputedTorqueLoop:
+    """
+    Network, tuning law and wheel gain of nn-computed-torque (controller.nn_computed_torque).
+    """
+    tuning: FierroLewisTuning
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def accel_scale(self) -> float:
+        """
+        a_s [m/s^2]
+        """
+    @accel_scale.setter
+    def accel_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def alpha_scale(self) -> float:
+        """
+        alpha_s [rad/s^2]
+        """
+    @alpha_scale.setter
+    def alpha_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def init_scale(self) -> float:
+        """
+        V uniform +-init_scale; 0 = 1/sqrt(6)
+        """
+    @init_scale.setter
+    def init_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k4(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        K_w = diag(k_R, k_L) [N m s/rad] on the wheel-speed error
+        """
+    @k4.setter
+    def k4(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def k_z(self) -> float:
+        """
+        K_z [N m s/rad] of the robust term
+        """
+    @k_z.setter
+    def k_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def learn_when_saturated(self) -> bool:
+        """
+        tune also while a torque saturates
+        """
+    @learn_when_saturated.setter
+    def learn_when_saturated(self, arg0: bool) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        V's initialisation
+        """
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def speed_scale(self) -> float:
+        """
+        v_s [m/s]
+        """
+    @speed_scale.setter
+    def speed_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def turn_scale(self) -> float:
+        """
+        omega_s [rad/s]
+        """
+    @turn_scale.setter
+    def turn_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def z_m(self) -> float:
+        """
+        Z_M [-] of the robust term
+        """
+    @z_m.setter
+    def z_m(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ExcitationParams:
+    """
+    The identification run that pre-trains adaptive-nn's network (controller.direct_model.pretrain).
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def duration(self) -> float:
+        """
+        [s] of excitation
+        """
+    @duration.setter
+    def duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def epochs(self) -> int:
+        """
+        passes of SGD over the shuffled data
+        """
+    @epochs.setter
+    def epochs(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hold_max(self) -> float:
+        """
+        [s]
+        """
+    @hold_max.setter
+    def hold_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hold_min(self) -> float:
+        """
+        [s]
+        """
+    @hold_min.setter
+    def hold_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def learning_rate(self) -> float:
+        """
+        offline SGD step
+        """
+    @learning_rate.setter
+    def learning_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        ...
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def speed_amplitude(self) -> float:
+        """
+        fraction of the model's speed scale
+        """
+    @speed_amplitude.setter
+    def speed_amplitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def turn_amplitude(self) -> float:
+        """
+        fraction of the model's turn scale
+        """
+    @turn_amplitude.setter
+    def turn_amplitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class ScenarioConfig:
     """
