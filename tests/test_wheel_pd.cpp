@@ -53,6 +53,23 @@ TYPED_TEST(WheelPdTest, CurvatureKeepingScalesBothTorques) {
   EXPECT_NEAR(b.torque[1], S(5), 1e-6);
 }
 
+// Found by the controller fuzzer: τ · (limit / peak) rounded to one ulp
+// above the limit. Random pairs and limits, both modes: never above.
+TYPED_TEST(WheelPdTest, SaturatedTorqueNeverExceedsTheLimit) {
+  using S = TypeParam;
+  test::Rng rng(11);
+  for (int k = 0; k < 200000; ++k) {
+    const S limit = S(rng.uniform(0.1, 20));
+    const Vec2<S> tau(S(rng.uniform(-100, 100)), S(rng.uniform(-100, 100)));
+    for (const bool keep : {true, false}) {
+      bool saturated = false;
+      const Vec2<S> out = saturate_torque(tau, limit, keep, &saturated);
+      ASSERT_LE(out.cwiseAbs().maxCoeff(), limit) << tau.transpose() << " limit " << limit << " keep " << keep;
+      ASSERT_EQ(saturated, tau.cwiseAbs().maxCoeff() > limit);
+    }
+  }
+}
+
 TYPED_TEST(WheelPdTest, FaultGivesZeroTorqueAndKeepsState) {
   using S = TypeParam;
   WheelPd<S> pd;

@@ -45,7 +45,8 @@ Vec2<Scalar> saturate_torque(const Vec2<Scalar>& tau, Scalar limit, bool keep_ra
   const Scalar peak = tau.cwiseAbs().maxCoeff();
   *saturated = peak > limit;
   if (!*saturated) return tau;
-  if (keep_ratio) return tau * (limit / peak);
+  // peak · (limit / peak) can round to one ulp above the limit: clamp too.
+  if (keep_ratio) return (tau * (limit / peak)).cwiseMax(-limit).cwiseMin(limit);
   return tau.cwiseMax(-limit).cwiseMin(limit);
 }
 
