@@ -254,10 +254,8 @@ class FierroLewisNet {
     xbar_.template tail<In>() = x;
     b_.noalias() = V_.lazyProduct(xbar_);
     zbar_(0) = Scalar(1);
-    Eigen::Array<Scalar, Hidden, 1> e_minus_b;
-    detail::exp_negated<Scalar, Hidden>(b_.data(), e_minus_b.data());
-    zbar_.template tail<Hidden>() = (Scalar(1) + e_minus_b).inverse().matrix();
-    dsig_ = (zbar_.template tail<Hidden>().array() * (Scalar(1) - zbar_.template tail<Hidden>().array())).matrix();
+    auto z = zbar_.template tail<Hidden>();
+    detail::sigmoid_layer<Scalar, Hidden>(b_, z, dsig_);
     const Output y = W_.lazyProduct(zbar_);
     if (!all_finite(y)) return Status::fault_invalid_input;
     y_ = y;

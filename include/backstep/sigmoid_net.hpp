@@ -141,6 +141,18 @@ Scalar parse_scalar(const char* s, char** end) noexcept {
   }
 }
 
+/// The hidden layer of a sigmoid network: z = σ(b) = 1/(1+e^(−b)) and
+/// σ'(b) = z (1 − z). e^(−b) = +inf gives 0, e^(−b) = 0 gives 1, never NaN.
+/// Shared by SigmoidNet and FierroLewisNet. Real-time safe.
+template <class Scalar, int Hidden, class Z, class D>
+void sigmoid_layer(const Eigen::Matrix<Scalar, Hidden, 1>& b, Eigen::MatrixBase<Z>& z,
+                   Eigen::MatrixBase<D>& dsig) noexcept {
+  Eigen::Array<Scalar, Hidden, 1> e_minus_b;
+  exp_negated<Scalar, Hidden>(b.data(), e_minus_b.data());
+  z = (Scalar(1) + e_minus_b).inverse().matrix();
+  dsig = (z.array() * (Scalar(1) - z.array())).matrix();
+}
+
 inline bool is_blank(char c) noexcept { return c == ' ' || c == '\t' || c == '\r'; }
 
 /// Line-by-line reader over the text; keeps the 1-based line number.
@@ -379,13 +391,9 @@ class SigmoidNet {
     xbar_(0) = Scalar(1);
     xbar_.template tail<In>() = x;
     b_.noalias() = V_.lazyProduct(xbar_);
-    // σ(b) = 1/(1+e^(−b)): e^(−b) = +inf gives 0, e^(−b) = 0 gives 1, never NaN.
     zbar_(0) = Scalar(1);
-    Eigen::Array<Scalar, Hidden, 1> e_minus_b;
-    detail::exp_negated<Scalar, Hidden>(b_.data(), e_minus_b.data());
-    zbar_.template tail<Hidden>() = (Scalar(1) + e_minus_b).inverse().matrix();
-    dsig_ = (zbar_.template tail<Hidden>().array() *
-             (Scalar(1) - zbar_.template tail<Hidden>().array())).matrix();
+    auto z = zbar_.template tail<Hidden>();
+    detail::sigmoid_layer<Scalar, Hidden>(b_, z, dsig_);
     a_.noalias() = W_.lazyProduct(zbar_);
     if constexpr (Kind == OutputKind::linear) {
       y_ = a_;
