@@ -74,7 +74,11 @@ class Plant {
   /// ṡ = [v cos θ, v sin θ, ω, v̇, ω̇] with the motor torque τ plus the
   /// disturbance at time t. Real-time safe.
   PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, const Vec2<Scalar>& motor_torque) const noexcept {
-    return derivative(t, s, std::cos(s[2]), std::sin(s[2]), motor_torque, dynamics_.input_acceleration(motor_torque));
+    const Vec2<Scalar> eta = s.template tail<2>();
+    const Vec2<Scalar> acc = dynamics_.acceleration_from_input(eta, input_at(t, motor_torque));
+    PlantState<Scalar> ds;
+    ds << eta[0] * std::cos(s[2]), eta[0] * std::sin(s[2]), eta[1], acc[0], acc[1];
+    return ds;
   }
 
   /// Advance `state` over [t, t + dt] with the motor torque held constant
@@ -82,41 +86,52 @@ class Plant {
   /// afterwards. Real-time safe. On a non-finite input or dt ≤ 0 the state
   /// is unchanged.
   ///
-  /// One sin θ, cos θ per period: every later stage and substep, whose
-  /// heading differs from a known one by δ = O(h ω), gets its own by angle
-  /// addition with Taylor series of sin δ and cos δ (exact to round-off for
-  /// |δ| < 0.1, std::sin/cos beyond). Trigonometry was most of the cost;
-  /// the carried cos, sin drift from cos θ, sin θ by a few ulp a period.
-  /// M̄⁻¹ B̄ τ is also computed once, τ being held.
+  /// The same RK4 as `rk4_integrate` on `derivative`, arranged for speed:
+  /// - η = [v, ω] does not depend on the pose, so each substep integrates η
+  ///   first; the stage headings then follow from the stage ω's, and the
+  ///   four rotations of a substep depend only on its start heading, not on
+  ///   each other (the processor overlaps them; one chain of stages through
+  ///   the trigonometry was most of the time).
+  /// - One sin θ, cos θ per period: a stage heading differs from the
+  ///   substep's start by δ = O(h ω), and gets its cos, sin by angle addition
+  ///   with the series of `sin_cos` (no libm call); the carried cos, sin
+  ///   drift from cos θ, sin θ by a few ulp a period.
+  /// - M̄⁻¹ B̄ τ once, τ being held (with a disturbance, once per stage time;
+  ///   without one, skip its sines: this runs 30 times a period).
   Status step(PlantState<Scalar>& state, const Vec2<Scalar>& motor_torque, Scalar t, Scalar dt,
               int substeps) const noexcept {
     if (!valid_dt(dt) || substeps < 1) return Status::fault_invalid_dt;
     if (!all_finite(state) || !all_finite(motor_torque) || !is_finite(t)) return Status::fault_invalid_input;
-    const Scalar h = dt / Scalar(substeps), half = h / Scalar(2);
-    const Vec2<Scalar> u = dynamics_.input_acceleration(motor_torque);
-    PlantState<Scalar> x = state;
-    Scalar c = std::cos(x[2]), sn = std::sin(x[2]);
+    const Scalar h = dt / Scalar(substeps), half = h / Scalar(2), sixth = h / Scalar(6);
+    const Vec2<Scalar> held = dynamics_.input_acceleration(motor_torque);
+    Vec2<Scalar> position = state.template head<2>(), eta = state.template tail<2>();
+    Scalar theta = state[2], c = std::cos(theta), sn = std::sin(theta);
     for (int i = 0; i < substeps; ++i) {
       const Scalar ti = t + Scalar(i) * h;
-      Scalar c2, s2;
-      const PlantState<Scalar> k1 = derivative(ti, x, c, sn, motor_torque, u);
-      const PlantState<Scalar> x2 = x + half * k1;
-      rotate(c, sn, x2[2] - x[2], c2, s2);
-      const PlantState<Scalar> k2 = derivative(ti + half, x2, c2, s2, motor_torque, u);
-      const PlantState<Scalar> x3 = x + half * k2;
-      rotate(c, sn, x3[2] - x[2], c2, s2);
-      const PlantState<Scalar> k3 = derivative(ti + half, x3, c2, s2, motor_torque, u);
-      const PlantState<Scalar> x4 = x + h * k3;
-      rotate(c, sn, x4[2] - x[2], c2, s2);
-      const PlantState<Scalar> k4 = derivative(ti + h, x4, c2, s2, motor_torque, u);
-      const Scalar theta = x[2];
-      x += (h / Scalar(6)) * (k1 + Scalar(2) * (k2 + k3) + k4);
-      rotate(c, sn, x[2] - theta, c2, s2);
-      c = c2;
-      sn = s2;
+      const Vec2<Scalar> u1 = disturbed_ ? input_at(ti, motor_torque) : held;
+      const Vec2<Scalar> u2 = disturbed_ ? input_at(ti + half, motor_torque) : held;
+      const Vec2<Scalar> u4 = disturbed_ ? input_at(ti + h, motor_torque) : held;
+      const Vec2<Scalar> a1 = dynamics_.acceleration_from_input(eta, u1);
+      const Vec2<Scalar> eta2 = eta + half * a1;
+      const Vec2<Scalar> a2 = dynamics_.acceleration_from_input(eta2, u2);
+      const Vec2<Scalar> eta3 = eta + half * a2;
+      const Vec2<Scalar> a3 = dynamics_.acceleration_from_input(eta3, u2);
+      const Vec2<Scalar> eta4 = eta + h * a3;
+      const Vec2<Scalar> a4 = dynamics_.acceleration_from_input(eta4, u4);
+      // Stage headings θ + δ: [cos, sin] of each.
+      const Vec2<Scalar> r2 = rotate(c, sn, half * eta[1]), r3 = rotate(c, sn, half * eta2[1]),
+                         r4 = rotate(c, sn, h * eta3[1]);
+      const Scalar dtheta = sixth * (eta[1] + Scalar(2) * (eta2[1] + eta3[1]) + eta4[1]);
+      position += sixth * (eta[0] * Vec2<Scalar>(c, sn) + Scalar(2) * (eta2[0] * r2 + eta3[0] * r3) + eta4[0] * r4);
+      eta += sixth * (a1 + Scalar(2) * (a2 + a3) + a4);
+      theta += dtheta;
+      const Vec2<Scalar> r = rotate(c, sn, dtheta);
+      c = r[0];
+      sn = r[1];
     }
+    PlantState<Scalar> x;
+    x << position[0], position[1], wrap_angle(theta), eta[0], eta[1];
     if (!all_finite(x)) return Status::fault_invalid_input;
-    x[2] = wrap_angle(x[2]);
     state = x;
     return Status::ok;
   }
@@ -125,25 +140,17 @@ class Plant {
   const ReducedDynamics<Scalar>& dynamics() const noexcept { return dynamics_; }
 
  private:
-  /// ṡ with cos θ, sin θ given and u = M̄⁻¹ B̄ τ of the motor torque.
-  PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, Scalar cos_theta, Scalar sin_theta,
-                                const Vec2<Scalar>& motor_torque, const Vec2<Scalar>& u) const noexcept {
-    const Vec2<Scalar> eta = s.template tail<2>();
-    // Without a disturbance skip its two sines: this runs 40 times a period.
-    const Vec2<Scalar> acc =
-        disturbed_ ? dynamics_.acceleration(eta, motor_torque + params_.disturbance.at(t))
-                   : dynamics_.acceleration_from_input(eta, u);
-    PlantState<Scalar> ds;
-    ds << eta[0] * cos_theta, eta[0] * sin_theta, eta[1], acc[0], acc[1];
-    return ds;
+  /// M̄⁻¹ B̄ (τ + τ_d(t)): the torque's part of the acceleration at time t.
+  Vec2<Scalar> input_at(Scalar t, const Vec2<Scalar>& motor_torque) const noexcept {
+    return dynamics_.input_acceleration(disturbed_ ? Vec2<Scalar>(motor_torque + params_.disturbance.at(t))
+                                                   : motor_torque);
   }
 
-  /// cos(θ + δ), sin(θ + δ) from cos θ, sin θ.
-  static void rotate(Scalar c, Scalar s, Scalar d, Scalar& c_out, Scalar& s_out) noexcept {
+  /// [cos(θ + δ), sin(θ + δ)] from cos θ, sin θ.
+  static Vec2<Scalar> rotate(Scalar c, Scalar s, Scalar d) noexcept {
     Scalar cd, sd;
     sin_cos(d, sd, cd);
-    c_out = c * cd - s * sd;
-    s_out = s * cd + c * sd;
+    return Vec2<Scalar>(c * cd - s * sd, s * cd + c * sd);
   }
 
   PlantParams<Scalar> params_;

@@ -62,9 +62,15 @@ constexpr bool is_fault(Status s) noexcept {
 /// heading change over one step, Taylor series to a⁹ and a⁸ (the next terms
 /// are below 3e-17 relative) with constant coefficients, no libm call;
 /// std::sin/cos beyond. Agrees with std::sin/cos to an ulp or two.
+/// For |a| < 1e-3 (a plant substage: δ = h ω / 2 ≈ 1e-4) the series to a⁵
+/// and a⁴ is as exact (next terms below 2e-22) and half the work.
 template <class Scalar>
-void sin_cos(Scalar a, Scalar& sin_a, Scalar& cos_a) noexcept {
-  if (std::abs(a) < Scalar(0.1)) {
+EIGEN_ALWAYS_INLINE void sin_cos(Scalar a, Scalar& sin_a, Scalar& cos_a) noexcept {
+  if (std::abs(a) < Scalar(1e-3)) {
+    const Scalar a2 = a * a;
+    cos_a = Scalar(1) - a2 * (Scalar(1.0 / 2) - a2 * Scalar(1.0 / 24));
+    sin_a = a * (Scalar(1) - a2 * (Scalar(1.0 / 6) - a2 * Scalar(1.0 / 120)));
+  } else if (std::abs(a) < Scalar(0.1)) {
     const Scalar a2 = a * a;
     cos_a = Scalar(1) -
             a2 * (Scalar(1.0 / 2) - a2 * (Scalar(1.0 / 24) - a2 * (Scalar(1.0 / 720) - a2 * Scalar(1.0 / 40320))));
