@@ -180,6 +180,39 @@ TYPED_TEST(Dynamics, DisturbanceIsBoundedAndAdditive) {
   EXPECT_LT(ds.norm(), 1e2 * test::roundoff<S>());
 }
 
+// The plant's samples of τ_d at t + jΔ come from a rotated phasor: against
+// the sines in long double they drift by about an ulp per advance, over a
+// period's 20 samples and far beyond, also at f = 0.
+TYPED_TEST(Dynamics, DisturbanceSequenceFollowsTheSines) {
+  using S = TypeParam;
+  using L = long double;
+  TorqueDisturbance<S> d;
+  d.bias = Vec2<S>(S(0.3), S(-0.2));
+  d.amplitude = Vec2<S>(S(0.5), S(1.5));
+  d.phase = Vec2<S>(S(0.4), S(-2.9));
+  const S t0 = S(3.21), delta = S(0.0005);
+  const int n = 2000;
+  for (S f : {S(0), S(0.5), S(7)}) {
+    d.frequency = f;
+    typename TorqueDisturbance<S>::Sequence seq(d, t0, delta);
+    L worst = 0;
+    for (int j = 0; j <= n; ++j) {
+      for (int i = 0; i < 2; ++i) {
+        const L wt = L(2) * L(EIGEN_PI) * L(f) * (L(t0) + L(j) * L(delta));
+        const L expected = L(d.bias[i]) + L(d.amplitude[i]) * std::sin(wt + L(d.phase[i]));
+        worst = std::max(worst, std::fabs(L(seq.value()[i]) - expected));
+      }
+      seq.advance();
+    }
+    // |τ_d| ≤ 1.7 N m; four ulp an advance, plus the rounding of 2π f t itself.
+    const L eps = L(std::numeric_limits<S>::epsilon());
+    const L tol = L(1.7) * eps * (L(4 * n) + L(2 * EIGEN_PI) * L(f) * (L(t0) + L(n) * L(delta)));
+    EXPECT_LT(worst, tol) << "f = " << f;
+  }
+  const typename TorqueDisturbance<S>::Sequence zero;
+  EXPECT_EQ(zero.value(), Vec2<S>::Zero());
+}
+
 TYPED_TEST(Dynamics, PlantRejectsBadInputWithoutTouchingTheState) {
   using S = TypeParam;
   const Plant<S> plant;

@@ -43,6 +43,30 @@ struct TorqueDisturbance {
     return Vec2<Scalar>(bias[0] + amplitude[0] * std::sin(wt + phase[0]),
                         bias[1] + amplitude[1] * std::sin(wt + phase[1]));
   }
+
+  /// τ_d at t, t + Δ, t + 2Δ, …: each wheel's phasor e^{i(2πf t + φ)}
+  /// turned by 2πfΔ per advance(), so only the first sample calls libm.
+  /// Drifts from at() by about an ulp per advance. Real-time safe.
+  class Sequence {
+   public:
+    Sequence() noexcept = default;  ///< identically zero
+    Sequence(const TorqueDisturbance& d, Scalar t, Scalar delta) noexcept : bias_(d.bias), amplitude_(d.amplitude) {
+      const Scalar wt = Scalar(2 * EIGEN_PI) * d.frequency * t;
+      for (int i = 0; i < 2; ++i) sin_cos(wt + d.phase[i], sin_[i], cos_[i]);
+      sin_cos(Scalar(2 * EIGEN_PI) * d.frequency * delta, sin_step_, cos_step_);
+    }
+    Vec2<Scalar> value() const noexcept { return bias_ + amplitude_.cwiseProduct(sin_); }
+    void advance() noexcept {
+      const Vec2<Scalar> s = sin_ * cos_step_ + cos_ * sin_step_;
+      cos_ = cos_ * cos_step_ - sin_ * sin_step_;
+      sin_ = s;
+    }
+
+   private:
+    Vec2<Scalar> bias_ = Vec2<Scalar>::Zero(), amplitude_ = Vec2<Scalar>::Zero(), sin_ = Vec2<Scalar>::Zero(),
+                 cos_ = Vec2<Scalar>::Ones();
+    Scalar sin_step_ = Scalar(0), cos_step_ = Scalar(1);
+  };
 };
 
 /// Everything that defines the simulated robot.
@@ -75,7 +99,8 @@ class Plant {
   /// disturbance at time t. Real-time safe.
   PlantState<Scalar> derivative(Scalar t, const PlantState<Scalar>& s, const Vec2<Scalar>& motor_torque) const noexcept {
     const Vec2<Scalar> eta = s.template tail<2>();
-    const Vec2<Scalar> acc = dynamics_.acceleration_from_input(eta, input_at(t, motor_torque));
+    const Vec2<Scalar> acc =
+        dynamics_.acceleration(eta, disturbed_ ? Vec2<Scalar>(motor_torque + params_.disturbance.at(t)) : motor_torque);
     PlantState<Scalar> ds;
     ds << eta[0] * std::cos(s[2]), eta[0] * std::sin(s[2]), eta[1], acc[0], acc[1];
     return ds;
@@ -96,21 +121,32 @@ class Plant {
   ///   substep's start by δ = O(h ω), and gets its cos, sin by angle addition
   ///   with the series of `sin_cos` (no libm call); the carried cos, sin
   ///   drift from cos θ, sin θ by a few ulp a period.
-  /// - M̄⁻¹ B̄ τ once, τ being held (with a disturbance, once per stage time;
-  ///   without one, skip its sines: this runs 30 times a period).
+  /// - M̄⁻¹ B̄ τ once, τ being held; with a disturbance, once per stage
+  ///   time, its samples from `TorqueDisturbance::Sequence` (three sincos a
+  ///   period instead of 60 sines).
   Status step(PlantState<Scalar>& state, const Vec2<Scalar>& motor_torque, Scalar t, Scalar dt,
               int substeps) const noexcept {
     if (!valid_dt(dt) || substeps < 1) return Status::fault_invalid_dt;
     if (!all_finite(state) || !all_finite(motor_torque) || !is_finite(t)) return Status::fault_invalid_input;
     const Scalar h = dt / Scalar(substeps), half = h / Scalar(2), sixth = h / Scalar(6);
-    const Vec2<Scalar> held = dynamics_.input_acceleration(motor_torque);
+    // u = M̄⁻¹ B̄ (τ + τ_d) at the stage times t + j h/2; without a
+    // disturbance one u serves the whole period.
+    typename TorqueDisturbance<Scalar>::Sequence disturbance;
+    if (disturbed_) disturbance = {params_.disturbance, t, half};
+    const auto input = [&]() noexcept {
+      return dynamics_.input_acceleration(Vec2<Scalar>(motor_torque + disturbance.value()));
+    };
+    const auto next_input = [&]() noexcept {
+      disturbance.advance();
+      return input();
+    };
+    const Vec2<Scalar> held = input();
+    Vec2<Scalar> u1 = held;  // a substep's end is the next one's start
     Vec2<Scalar> position = state.template head<2>(), eta = state.template tail<2>();
     Scalar theta = state[2], c = std::cos(theta), sn = std::sin(theta);
     for (int i = 0; i < substeps; ++i) {
-      const Scalar ti = t + Scalar(i) * h;
-      const Vec2<Scalar> u1 = disturbed_ ? input_at(ti, motor_torque) : held;
-      const Vec2<Scalar> u2 = disturbed_ ? input_at(ti + half, motor_torque) : held;
-      const Vec2<Scalar> u4 = disturbed_ ? input_at(ti + h, motor_torque) : held;
+      const Vec2<Scalar> u2 = disturbed_ ? next_input() : held;
+      const Vec2<Scalar> u4 = disturbed_ ? next_input() : held;
       const Vec2<Scalar> a1 = dynamics_.acceleration_from_input(eta, u1);
       const Vec2<Scalar> eta2 = eta + half * a1;
       const Vec2<Scalar> a2 = dynamics_.acceleration_from_input(eta2, u2);
@@ -128,6 +164,7 @@ class Plant {
       const Vec2<Scalar> r = rotate(c, sn, dtheta);
       c = r[0];
       sn = r[1];
+      u1 = u4;
     }
     PlantState<Scalar> x;
     x << position[0], position[1], wrap_angle(theta), eta[0], eta[1];
@@ -140,12 +177,6 @@ class Plant {
   const ReducedDynamics<Scalar>& dynamics() const noexcept { return dynamics_; }
 
  private:
-  /// M̄⁻¹ B̄ (τ + τ_d(t)): the torque's part of the acceleration at time t.
-  Vec2<Scalar> input_at(Scalar t, const Vec2<Scalar>& motor_torque) const noexcept {
-    return dynamics_.input_acceleration(disturbed_ ? Vec2<Scalar>(motor_torque + params_.disturbance.at(t))
-                                                   : motor_torque);
-  }
-
   /// [cos(θ + δ), sin(θ + δ)] from cos θ, sin θ.
   static Vec2<Scalar> rotate(Scalar c, Scalar s, Scalar d) noexcept {
     Scalar cd, sd;
