@@ -52,6 +52,13 @@ if(BACKSTEP_BUILD_PYTHON)
   add_subdirectory(bindings)
 endif()
 
+# The counting global operator new that every test and benchmark binary links.
+if(BACKSTEP_BUILD_TESTS OR BACKSTEP_BUILD_BENCH)
+  add_library(backstep_allocation_counter OBJECT tests/support/allocation_counter.cpp)
+  target_include_directories(backstep_allocation_counter INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(backstep_allocation_counter PRIVATE backstep_warnings)
+endif()
+
 if(BACKSTEP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -2,7 +2,7 @@
 //
 // Every per-call benchmark reports the counter `allocs_per_iter`: calls of
 // the global operator new inside the timed loop divided by the iterations
-// (alloc_counter.cpp). The real-time steps must show 0.
+// (tests/support/allocation_counter.cpp). The real-time steps must show 0.
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "alloc_counter.hpp"
+#include "support/allocation_counter.hpp"
 #include "backstep/scenario.hpp"
 #include "recorded_run.hpp"
 
 namespace bs = backstep;
-using backstep_bench::allocation_count;
+using backstep::test::allocation_count;
 
 namespace {
 
@@ -37,13 +37,13 @@ class AllocationProbe {
  public:
   explicit AllocationProbe(benchmark::State& st) : st_(st), start_(allocation_count()) {}
   void finish() {
-    const unsigned long long n = allocation_count() - start_;
+    const long n = allocation_count() - start_;
     st_.counters["allocs_per_iter"] = benchmark::Counter(double(n), benchmark::Counter::kAvgIterations);
   }
 
  private:
   benchmark::State& st_;
-  unsigned long long start_;
+  long start_;
 };
 
 // ---------------------------------------------------------------- SigmoidNet

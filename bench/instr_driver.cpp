@@ -14,7 +14,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "alloc_counter.hpp"
+#include "support/allocation_counter.hpp"
 #include "backstep/scenario.hpp"
 #include "recorded_run.hpp"
 
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   const long n = std::atol(argv[3]);
   const long warmup = 200;
   bs::ScenarioConfig cfg = bs::paper_scenario("circular");
-  unsigned long long allocs = 0;
+  long allocs = 0;
   double sink = 0;
   if (mode == "control") {
     const auto rec = backstep_bench::record_circular<double>(1000);
@@ -48,9 +48,9 @@ int main(int argc, char** argv) {
     };
     for (long i = 0; i < warmup; ++i) step();
     CALLGRIND_START_INSTRUMENTATION;
-    const auto a0 = backstep_bench::allocation_count();
+    const auto a0 = backstep::test::allocation_count();
     for (long i = 0; i < n; ++i) step();
-    allocs = backstep_bench::allocation_count() - a0;
+    allocs = backstep::test::allocation_count() - a0;
     CALLGRIND_STOP_INSTRUMENTATION;
   } else if (mode == "loop") {
     cfg.duration = double(n + warmup + 10) * cfg.control_period;  // one run, no reset inside the loop
@@ -58,15 +58,15 @@ int main(int argc, char** argv) {
     auto& sim = run.simulation();
     for (long i = 0; i < warmup; ++i) sim.step();
     CALLGRIND_START_INSTRUMENTATION;
-    const auto a0 = backstep_bench::allocation_count();
+    const auto a0 = backstep::test::allocation_count();
     for (long i = 0; i < n; ++i) sim.step();
-    allocs = backstep_bench::allocation_count() - a0;
+    allocs = backstep::test::allocation_count() - a0;
     CALLGRIND_STOP_INSTRUMENTATION;
     sink = sim.state()[0];
   } else {
     std::fprintf(stderr, "mode must be control or loop\n");
     return 2;
   }
-  std::printf("%s %s %ld steps: allocations %llu (sink %g)\n", type.c_str(), mode.c_str(), n, allocs, sink);
+  std::printf("%s %s %ld steps: allocations %ld (sink %g)\n", type.c_str(), mode.c_str(), n, allocs, sink);
   return 0;
 }

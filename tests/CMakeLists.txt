@@ -7,7 +7,8 @@ file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/te
 foreach(src ${BACKSTEP_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE backstep::core GTest::gtest GTest::gtest_main backstep_warnings)
+  target_link_libraries(${name} PRIVATE backstep::core backstep_allocation_counter GTest::gtest GTest::gtest_main
+    backstep_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE EIGEN_RUNTIME_NO_MALLOC
     BACKSTEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -1,5 +1,7 @@
 #include "test_support.hpp"
 
+#include <vector>
+
 #include "backstep/scenario.hpp"
 
 namespace backstep {
@@ -9,9 +11,20 @@ template <class Scalar>
 class NoAllocation : public ::testing::Test {};
 TYPED_TEST_SUITE(NoAllocation, test::Scalars);
 
+// The guard is live: the counting operator new sees an allocation.
+TEST(NoAllocationGuard, CountsAnAllocation) {
+  test::NoAllocationScope guard;
+  const std::vector<int> buffer(8);
+  EXPECT_EQ(guard.allocations(), 1);
+}
+
 TYPED_TEST(NoAllocation, CoreStepsAllocateNothing) {
   using S = TypeParam;
   const Plant<S> plant;
+  PlantParams<S> disturbed;
+  disturbed.disturbance.amplitude = Vec2<S>(S(0.5), S(0.5));
+  disturbed.disturbance.frequency = S(1);
+  const Plant<S> disturbed_plant(disturbed);
   KanayamaController<S> kin;
   WheelPd<S> pd;
   const CircularTrajectory<S> circle;
@@ -25,6 +38,8 @@ TYPED_TEST(NoAllocation, CoreStepsAllocateNothing) {
     kin.step(ref, s.template head<3>(), KanayamaGains<S>{}, S(0.01), ko);
     pd.step(Vec2<S>(S(1), S(2)), Vec2<S>::Zero(), S(0.01), po);
     plant.step(s, po.torque, S(0), S(0.01), 10);
+    PlantState<S> sd = s;
+    disturbed_plant.step(sd, po.torque, S(k) * S(0.01), S(0.01), 10);
     (void)lagrange::acceleration(plant.params().robot, plant.params().friction, s[2],
                                  Vec2<S>(s.template tail<2>()), po.torque);
     (void)newton_euler::acceleration(plant.params().robot, plant.params().friction,

@@ -26,63 +26,19 @@ namespace sigmoid_net_test {
 #endif
 
 #include "backstep/sigmoid_net.hpp"
+#include "support/allocation_counter.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
 #include <new>
 #include <string>
+#include <vector>
 
-// ---- counting replacement of the global allocation functions ----
-
-namespace {
-std::atomic<long> g_new_calls{0};
-
-void* counted_alloc(std::size_t n) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
-  g_new_calls.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = std::max(static_cast<std::size_t>(al), sizeof(void*));
-  const std::size_t size = ((n ? n : 1) + a - 1) / a * a;
-  if (void* p = std::aligned_alloc(a, size)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  try {
-    return counted_alloc(n);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  try {
-    return counted_alloc(n);
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -989,10 +945,12 @@ static_assert(noexcept(std::declval<const SigmoidNet<double, 4, 10, 3>&>().jacob
 
 TEST(SigmoidNetNoAlloc, GuardsAreLive) {
   // The counting operator new sees allocations ...
-  const long before = g_new_calls.load();
-  auto* p = new int(3);
-  delete p;
-  EXPECT_EQ(g_new_calls.load() - before, 1);
+  const long before = backstep::test::allocation_count();
+  // (a call of the function itself: a new-expression's pair may be elided)
+  void* p = ::operator new(sizeof(int));
+  ::operator delete(p);
+  const std::vector<double> buffer(16);
+  EXPECT_EQ(backstep::test::allocation_count() - before, 2);
   // ... and Eigen's guard aborts on a heap allocation.
   EXPECT_DEATH(
       {
@@ -1030,7 +988,7 @@ void run_steps_without_allocation() {
   int faults = 0;
   S sink = 0;
 
-  const long before = g_new_calls.load();
+  const long before = backstep::test::allocation_count();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < 1000; ++k) {
     const auto& x = xs[k % 64];
@@ -1046,7 +1004,7 @@ void run_steps_without_allocation() {
     faults -= is_fault(net.train(t));
   }
   Eigen::internal::set_is_malloc_allowed(true);
-  const long allocations = g_new_calls.load() - before;
+  const long allocations = backstep::test::allocation_count() - before;
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(faults, -2000);
   EXPECT_TRUE(std::isfinite(sink));
