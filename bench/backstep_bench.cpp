@@ -283,6 +283,32 @@ void BM_PlantStep(benchmark::State& st) {
 }
 BENCHMARK(BM_PlantStep)->Name("Plant/Plant::step(10 substeps)");
 
+/// The same with a sinusoidal torque disturbance on both wheels (its
+/// samples at the 21 stage times of a period).
+void BM_PlantStepDisturbed(benchmark::State& st) {
+  const auto& rec = recording<double>();
+  bs::PlantParams<double> pp = bs::plant_params<double>(circular());
+  pp.disturbance.bias = bs::Vec2<double>(0.1, 0.0);
+  pp.disturbance.amplitude = bs::Vec2<double>(0.5, 0.3);
+  pp.disturbance.frequency = 0.5;
+  const bs::Plant<double> plant(pp);
+  const double T = circular().control_period;
+  const int n = circular().substeps;
+  bs::PlantState<double> s = rec[0].state;
+  std::size_t k = 0;
+  AllocationProbe probe(st);
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(plant.step(s, rec[k].torque, double(k) * T, T, n));
+    benchmark::DoNotOptimize(s);
+    if (++k == rec.size()) {
+      k = 0;
+      s = rec[0].state;
+    }
+  }
+  probe.finish();
+}
+BENCHMARK(BM_PlantStepDisturbed)->Name("Plant/Plant::step(10 substeps, disturbed)");
+
 /// Simulation::step: reference sample, controller, log row, plant (10 RK4
 /// substeps). The 40 s circular run restarts (Simulation::reset) when done.
 void BM_SimulationStep(benchmark::State& st, std::string type) {
