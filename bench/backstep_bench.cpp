@@ -263,9 +263,9 @@ void BM_Rk4Substep(benchmark::State& st) {
 }
 BENCHMARK(BM_Rk4Substep)->Name("Plant/rk4_step(1 substep)");
 
-void BM_PlantStep(benchmark::State& st) {
+/// Plant::step over the recorded torques (restart every 1000 periods).
+void plant_steps(benchmark::State& st, const bs::Plant<double>& plant) {
   const auto& rec = recording<double>();
-  const bs::Plant<double> plant = circular_plant();
   const double T = circular().control_period;
   const int n = circular().substeps;
   bs::PlantState<double> s = rec[0].state;
@@ -281,31 +281,18 @@ void BM_PlantStep(benchmark::State& st) {
   }
   probe.finish();
 }
+
+void BM_PlantStep(benchmark::State& st) { plant_steps(st, circular_plant()); }
 BENCHMARK(BM_PlantStep)->Name("Plant/Plant::step(10 substeps)");
 
 /// The same with a sinusoidal torque disturbance on both wheels (its
 /// samples at the 21 stage times of a period).
 void BM_PlantStepDisturbed(benchmark::State& st) {
-  const auto& rec = recording<double>();
   bs::PlantParams<double> pp = bs::plant_params<double>(circular());
   pp.disturbance.bias = bs::Vec2<double>(0.1, 0.0);
   pp.disturbance.amplitude = bs::Vec2<double>(0.5, 0.3);
   pp.disturbance.frequency = 0.5;
-  const bs::Plant<double> plant(pp);
-  const double T = circular().control_period;
-  const int n = circular().substeps;
-  bs::PlantState<double> s = rec[0].state;
-  std::size_t k = 0;
-  AllocationProbe probe(st);
-  for (auto _ : st) {
-    benchmark::DoNotOptimize(plant.step(s, rec[k].torque, double(k) * T, T, n));
-    benchmark::DoNotOptimize(s);
-    if (++k == rec.size()) {
-      k = 0;
-      s = rec[0].state;
-    }
-  }
-  probe.finish();
+  plant_steps(st, bs::Plant<double>(pp));
 }
 BENCHMARK(BM_PlantStepDisturbed)->Name("Plant/Plant::step(10 substeps, disturbed)");
 
