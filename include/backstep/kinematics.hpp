@@ -122,6 +122,13 @@ struct HeadingRotation {
   HeadingRotation minus(const HeadingRotation& from) const noexcept {
     return {c * from.c + s * from.s, s * from.c - c * from.s};
   }
+  /// cos and sin of this heading + δ, by angle addition (sin_cos of δ: no
+  /// libm call for a small change).
+  HeadingRotation plus(Scalar delta) const noexcept {
+    Scalar cd, sd;
+    sin_cos(delta, sd, cd);
+    return {c * cd - s * sd, s * cd + c * sd};
+  }
 };
 
 /// Pose error in the robot frame, e_p = T_e(θ) (q_r − q), heading wrapped

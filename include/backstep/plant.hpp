@@ -145,7 +145,8 @@ class Plant {
     const Vec2<Scalar> held = input();
     Vec2<Scalar> u1 = held;  // a substep's end is the next one's start
     Vec2<Scalar> position = state.template head<2>(), eta = state.template tail<2>();
-    Scalar theta = state[2], c = std::cos(theta), sn = std::sin(theta);
+    Scalar theta = state[2];
+    HeadingRotation<Scalar> heading = HeadingRotation<Scalar>::of(theta);
     for (int i = 0; i < substeps; ++i) {
       const Vec2<Scalar> u2 = disturbed_ ? next_input() : held;
       const Vec2<Scalar> u4 = disturbed_ ? next_input() : held;
@@ -156,16 +157,15 @@ class Plant {
       const Vec2<Scalar> a3 = dynamics_.acceleration_from_input(eta3, u2);
       const Vec2<Scalar> eta4 = eta + h * a3;
       const Vec2<Scalar> a4 = dynamics_.acceleration_from_input(eta4, u4);
-      // Stage headings θ + δ: [cos, sin] of each.
-      const Vec2<Scalar> r2 = rotate(c, sn, half * eta[1]), r3 = rotate(c, sn, half * eta2[1]),
-                         r4 = rotate(c, sn, h * eta3[1]);
+      // Stage headings θ + δ.
+      const HeadingRotation<Scalar> h2 = heading.plus(half * eta[1]), h3 = heading.plus(half * eta2[1]),
+                                    h4 = heading.plus(h * eta3[1]);
       const Scalar dtheta = sixth * (eta[1] + Scalar(2) * (eta2[1] + eta3[1]) + eta4[1]);
-      position += sixth * (eta[0] * Vec2<Scalar>(c, sn) + Scalar(2) * (eta2[0] * r2 + eta3[0] * r3) + eta4[0] * r4);
+      position += sixth * (eta[0] * direction(heading) + Scalar(2) * (eta2[0] * direction(h2) + eta3[0] * direction(h3)) +
+                           eta4[0] * direction(h4));
       eta += sixth * (a1 + Scalar(2) * (a2 + a3) + a4);
       theta += dtheta;
-      const Vec2<Scalar> r = rotate(c, sn, dtheta);
-      c = r[0];
-      sn = r[1];
+      heading = heading.plus(dtheta);
       u1 = u4;
     }
     PlantState<Scalar> x;
@@ -179,12 +179,7 @@ class Plant {
   const ReducedDynamics<Scalar>& dynamics() const noexcept { return dynamics_; }
 
  private:
-  /// [cos(θ + δ), sin(θ + δ)] from cos θ, sin θ.
-  static Vec2<Scalar> rotate(Scalar c, Scalar s, Scalar d) noexcept {
-    Scalar cd, sd;
-    sin_cos(d, sd, cd);
-    return Vec2<Scalar>(c * cd - s * sd, s * cd + c * sd);
-  }
+  static Vec2<Scalar> direction(const HeadingRotation<Scalar>& r) noexcept { return Vec2<Scalar>(r.c, r.s); }
 
   PlantParams<Scalar> params_;
   ReducedDynamics<Scalar> dynamics_;
