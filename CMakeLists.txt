@@ -15,6 +15,19 @@ option(BACKSTEP_BUILD_TESTS "Build the tests" ON)
 option(BACKSTEP_BUILD_CLI "Build the configuration library and the CLI (needs yaml-cpp, CLI11)" ON)
 option(BACKSTEP_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" OFF)
 option(BACKSTEP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BACKSTEP_UNITY_BUILD "Compile the tests (and the Python extension) in unity groups: a third of the build time" ON)
+option(BACKSTEP_CCACHE "Compile through ccache when it is installed" ON)
+
+# ccache: every build tree (build/, build-python/, build-sanitize/, ...) of
+# the same sources shares one cache, so a second tree with the same flags
+# compiles almost nothing. CCACHE_DIR chooses the cache (.ci/run uses one
+# inside the clone, so CI always starts cold).
+if(BACKSTEP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(BACKSTEP_CCACHE_PROGRAM ccache)
+  if(BACKSTEP_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${BACKSTEP_CCACHE_PROGRAM})
+  endif()
+endif()
 
 include(GNUInstallDirs)
 

@@ -9,7 +9,7 @@ CMAKE_FLAGS ?=
 WERROR ?= $(if $(CI),ON,OFF)
 
 # Debian packages the build needs (see README "Dependencies").
-APT_PACKAGES := cmake ninja-build g++ libeigen3-dev libyaml-cpp-dev libcli11-dev \
+APT_PACKAGES := cmake ninja-build g++ ccache libeigen3-dev libyaml-cpp-dev libcli11-dev \
                 nlohmann-json3-dev libgtest-dev
 
 .PHONY: all deps build demo test clean

@@ -35,7 +35,8 @@ $(PY_DEPS_STAMP): | $(PY)
 
 $(PY_STAMP): $(PY_SOURCES) $(PY_DEPS_STAMP)
 	@echo "python: building and installing the backstep package into $(VENV)"
-	CMAKE_BUILD_PARALLEL_LEVEL=$(PY_JOBS) $(PIP) install -q --no-build-isolation --no-deps .
+	CMAKE_BUILD_PARALLEL_LEVEL=$(PY_JOBS) $(PIP) install -q --no-build-isolation --no-deps \
+	  --config-settings=cmake.define.BACKSTEP_WERROR=$(WERROR) .
 	@touch $@
 
 python: deps $(PY_STAMP)

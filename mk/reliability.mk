@@ -19,6 +19,10 @@ SOAK_BUILD ?= build-soak
 FUZZ_SECONDS ?= 60
 SOAK_PERIODS ?= 10000000
 
+# -O1 -g1: the sanitizers' recommended optimisation, and line tables for their
+# reports; -O2 -g took 2.3x as long to build (165 s against 73 s for one unit).
+SAN_OPT ?= -O1 -g1 -DNDEBUG
+
 SAN_ENV := ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1 \
            UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 
@@ -26,6 +30,7 @@ SAN_ENV := ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_s
 
 test-sanitize: deps
 	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBACKSTEP_SANITIZE=ON \
+	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$(SAN_OPT)" \
 	  -DBACKSTEP_WERROR=$(WERROR) $(CMAKE_FLAGS)
 	$(SAN_ENV) cmake --build $(SAN_BUILD) -j $(JOBS)
 	$(SAN_ENV) ctest --test-dir $(SAN_BUILD) --output-on-failure -j $(JOBS)

@@ -1,24 +1,59 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Every tests/test_*.cpp is one GoogleTest executable. The core's tests are
-# built with EIGEN_RUNTIME_NO_MALLOC so a step can forbid Eigen's allocator.
+# All tests/test_*.cpp are one GoogleTest executable, `backstep_tests`; ctest
+# still sees every test case on its own (gtest_discover_tests), so
+# `ctest -R ClosedLoop` works as before.
+#
+# Why one executable built in unity groups: every test file instantiates the
+# same templates (the plant, the five controllers, the simulation, in double
+# and float), and that instantiation, not the test code, is most of the
+# build. A group is compiled as one translation unit, so it instantiates them
+# once: test_closed_loop + test_determinism + test_faults take 40 s together
+# against 112 s apart. Groups are chosen by what their files instantiate and
+# sized so the two cores of CI stay busy. A test file that is in no group
+# builds on its own; put a new file in the group whose headers it uses.
+#
+# The core's tests are built with EIGEN_RUNTIME_NO_MALLOC and Eigen's checks
+# on (support/eigen_checks.hpp, included first into every unit), so a step
+# can forbid Eigen's allocator in any build type.
+set(BACKSTEP_TEST_GROUPS
+  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims"
+  "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner"
+  "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_rk4 test_wheel_pd test_vector_exp test_sin_cos"
+)
+
 file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${BACKSTEP_TEST_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE backstep::core backstep_allocation_counter GTest::gtest GTest::gtest_main
-    backstep_warnings)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE EIGEN_RUNTIME_NO_MALLOC
-    BACKSTEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    BACKSTEP_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  if(TARGET backstep_config)
-    target_link_libraries(${name} PRIVATE backstep::config)
-    target_compile_definitions(${name} PRIVATE BACKSTEP_CLI_PATH="$<TARGET_FILE:backstep_cli>")
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-endforeach()
+add_executable(backstep_tests ${BACKSTEP_TEST_SOURCES})
+target_link_libraries(backstep_tests PRIVATE backstep::core backstep_allocation_counter GTest::gtest
+                      GTest::gtest_main backstep_warnings)
+target_include_directories(backstep_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(backstep_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_checks.hpp)
+target_compile_definitions(backstep_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC
+  BACKSTEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BACKSTEP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+if(TARGET backstep_config)
+  target_link_libraries(backstep_tests PRIVATE backstep::config)
+  target_compile_definitions(backstep_tests PRIVATE BACKSTEP_CLI_PATH="$<TARGET_FILE:backstep_cli>")
+  add_dependencies(backstep_tests backstep_cli)
+endif()
+
+if(BACKSTEP_UNITY_BUILD)
+  set_target_properties(backstep_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  foreach(group ${BACKSTEP_TEST_GROUPS})
+    string(REGEX MATCH "^[a-z_]+" group_name "${group}")
+    string(REGEX REPLACE "^[a-z_]+:" "" names "${group}")
+    separate_arguments(names)
+    foreach(name ${names})
+      set(src ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+      if(EXISTS ${src})
+        set_source_files_properties(${src} PROPERTIES UNITY_GROUP ${group_name})
+      endif()
+    endforeach()
+  endforeach()
+endif()
+
+gtest_discover_tests(backstep_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # An outside project against an installed prefix: find_package(backstep) + backstep::core.
 add_test(NAME install_consumer
