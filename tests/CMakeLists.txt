@@ -24,17 +24,23 @@ set(BACKSTEP_TEST_GROUPS
 )
 
 file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-add_executable(backstep_tests ${BACKSTEP_TEST_SOURCES})
+add_executable(backstep_tests ${BACKSTEP_TEST_SOURCES} support/test_paths.cpp)
 target_link_libraries(backstep_tests PRIVATE backstep::core backstep_allocation_counter GTest::gtest
                       GTest::gtest_main backstep_warnings)
 target_include_directories(backstep_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(backstep_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_checks.hpp)
-target_compile_definitions(backstep_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC
-  BACKSTEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  BACKSTEP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+# -Wno-subobject-linkage: in a unity unit each test file is an included file,
+# and GCC then warns about a TEST_F whose fixture is in an anonymous namespace.
+target_compile_options(backstep_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_checks.hpp
+                       -Wno-subobject-linkage)
+target_compile_definitions(backstep_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+# The paths only in support/test_paths.cpp: the other units stay the same in
+# every checkout, so ccache shares them between work trees.
+set_source_files_properties(support/test_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "BACKSTEP_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";BACKSTEP_BINARY_DIR=\"${PROJECT_BINARY_DIR}\"")
 if(TARGET backstep_config)
   target_link_libraries(backstep_tests PRIVATE backstep::config)
-  target_compile_definitions(backstep_tests PRIVATE BACKSTEP_CLI_PATH="$<TARGET_FILE:backstep_cli>")
+  set_property(SOURCE support/test_paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+    "BACKSTEP_CLI_PATH=\"$<TARGET_FILE:backstep_cli>\"")
   add_dependencies(backstep_tests backstep_cli)
 endif()
 

@@ -17,13 +17,14 @@
 
 #include "backstep/scenario.hpp"
 #include "backstep/simulation.hpp"
+#include "support/test_paths.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kCli = BACKSTEP_CLI_PATH;
-const std::string kScenarios = std::string(BACKSTEP_SOURCE_DIR) + "/config/scenarios";
+const std::string kCli = backstep::test::cli_path();
+const std::string kScenarios = backstep::test::source_dir() + "/config/scenarios";
 
 std::string quote(const std::string& s) {
   std::string q = "'";
@@ -164,7 +165,7 @@ TEST_F(Cli, FloatAndControllerOptions) {
 }
 
 TEST_F(Cli, Demo) {
-  const Result r = run("demo --config-dir " + quote(std::string(BACKSTEP_SOURCE_DIR) + "/config") + " --out " + out());
+  const Result r = run("demo --config-dir " + quote(backstep::test::source_dir() + "/config") + " --out " + out());
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* part : {"scenario", "position IAE [m s]", "steady-state RMS [m]", "reach time [s]",
                            "max |tau| [N m]", "heading IAE [rad s]", "linear", "sinusoidal", "rectangular",

@@ -18,6 +18,7 @@
 
 #include "backstep_io/config_loader.hpp"
 #include "backstep_io/output.hpp"
+#include "support/test_paths.hpp"
 
 namespace fs = std::filesystem;
 using backstep::RobotParams;
@@ -29,7 +30,7 @@ using backstep::io::load_scenario_string;
 
 namespace {
 
-const std::string kConfigDir = std::string(BACKSTEP_SOURCE_DIR) + "/config";
+const std::string kConfigDir = backstep::test::source_dir() + "/config";
 const std::string kScenarioDir = kConfigDir + "/scenarios";
 
 std::string scenario_path(const std::string& name) { return kScenarioDir + "/" + name + ".yaml"; }
