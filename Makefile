@@ -12,7 +12,7 @@ WERROR ?= $(if $(CI),ON,OFF)
 APT_PACKAGES := cmake ninja-build g++ ccache libeigen3-dev libyaml-cpp-dev libcli11-dev \
                 nlohmann-json3-dev libgtest-dev
 
-.PHONY: all deps build demo test clean
+.PHONY: all deps build demo test clean config-readme
 
 all: build
 
@@ -36,6 +36,10 @@ test: build
 
 clean:
 	rm -rf $(BUILD) out
+
+# After adding a configuration key: regenerate config/README.md's key table.
+config-readme: build
+	./tools/update-config-readme.py $(BUILD)/src/backstep
 
 # Each area keeps its own targets in mk/<area>.mk (python, bench, reliability, ...).
 # They may add prerequisites to demo and test with `demo: target` / `test: target`.

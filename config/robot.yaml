@@ -11,3 +11,8 @@ robot:
   wheel_radius: 0.095             # R [m]
   half_track: 0.24                # L [m], wheel-to-centre distance
   com_offset: 0.05                # d [m], centre of mass ahead of the axle midpoint A
+  # The supports (the planar dynamics do not use them; the traction and
+  # tipping limits and a physics engine do):
+  com_height: 0.0                 # h [m], chassis centre of mass at axle height
+  caster_offset: 0.25             # c [m], the caster 25 cm ahead of the axle
+  friction_coefficient: 0.8       # mu [-], rubber on a dry floor

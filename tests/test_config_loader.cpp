@@ -115,6 +115,9 @@ void expect_robot_eq(const RobotParams<double>& a, const RobotParams<double>& b)
   EXPECT_EQ(a.wheel_radius, b.wheel_radius);
   EXPECT_EQ(a.half_track, b.half_track);
   EXPECT_EQ(a.com_offset, b.com_offset);
+  EXPECT_EQ(a.com_height, b.com_height);
+  EXPECT_EQ(a.caster_offset, b.caster_offset);
+  EXPECT_EQ(a.friction_coefficient, b.friction_coefficient);
 }
 
 /// The defaults the shipped files restate: nominal plant, default limits and PD.

@@ -158,6 +158,21 @@ TEST(RobotParamsValidation, RejectsBodiesThatCannotExist) {
   p.com_offset = std::nan("");
   EXPECT_STREQ(p.validate().key, "robot.com_offset");
   EXPECT_THROW(ReducedDynamics<double>{p}, InvalidParameter);
+  // The support geometry: a centre of mass below the floor, a caster on
+  // the axle and no friction are no robot.
+  p = {};
+  p.com_height = -p.wheel_radius;
+  EXPECT_STREQ(p.validate().key, "robot.com_height");
+  p = {};
+  p.caster_offset = 0;
+  EXPECT_STREQ(p.validate().key, "robot.caster_offset");
+  p = {};
+  p.friction_coefficient = 0;
+  EXPECT_STREQ(p.validate().key, "robot.friction_coefficient");
+  p = {};
+  p.com_height = 0.3;
+  p.caster_offset = -0.2;
+  EXPECT_TRUE(p.validate().ok());
   WheelFriction<double> f{-0.1};
   EXPECT_STREQ(f.validate().key, "plant.friction.viscous");
 }

@@ -256,6 +256,7 @@ void bind_gain_tuner(py::module_& m) {
       .def_readwrite("gradient_scale", &P::gradient_scale)
       .def_readwrite("leakage", &P::leakage, "sigma [1/s]")
       .def_readwrite("min_damping", &P::min_damping, "zeta_min")
+      .def_readwrite("dead_zone", &P::dead_zone, "[delta_pos m, delta_theta rad] of the dead zone against noise (0: off)")
       .def("validate", [](const P& p) { check(p.validate()); });
 
   using T = GainTuner<S>;
@@ -284,20 +285,58 @@ void bind_gain_tuner(py::module_& m) {
 #endif
 
 void bind_controllers(py::module_& m) {
+  using PL = PhysicalLimits<S>;
+  py::class_<PL>(m, "PhysicalLimits",
+                 "controller.limits.physical: clip the summed torque and dv_c/dt to the traction and tipping limits "
+                 "of `robot` (its com_height, caster_offset, friction_coefficient).")
+      .def(py::init([](bool enabled, const RobotParams<S>& robot) { return PL{enabled, robot}; }),
+           py::arg("enabled") = false, py::arg_v("robot", RobotParams<S>{}, "RobotParams()"))
+      .def_readwrite("enabled", &PL::enabled)
+      .def_readwrite("robot", &PL::robot, "the nominal robot the limits are computed for")
+      .def("validate", [](const PL& p) { check(p.validate()); });
+  using TL = TractionLimits<S>;
+  py::class_<TorqueSumRange<S>>(m, "TorqueSumRange", "An interval [lo, hi] of tau_R + tau_L [N m].")
+      .def_readonly("lo", &TorqueSumRange<S>::lo)
+      .def_readonly("hi", &TorqueSumRange<S>::hi)
+      .def("__repr__", [](const TorqueSumRange<S>& r) {
+        return "TorqueSumRange(lo=" + repr_number(r.lo) + ", hi=" + repr_number(r.hi) + ")";
+      });
+  py::class_<TL>(m, "TractionLimits",
+                 "The summed wheel torque that keeps the caster and the wheels on the floor and the wheels from "
+                 "slipping (traction_limits.hpp). Raises ValueError for a robot that cannot stand on its supports.")
+      .def(py::init<const RobotParams<S>&>(), py::arg("robot"))
+      .def("range", &TL::range, py::arg("omega") = 0.0, "The admissible tau_R + tau_L at turn rate omega.")
+      .def(
+          "forces",
+          [](const TL& t, S torque_sum, S omega, S v_dot) {
+            const SupportForces<S> f = t.forces(torque_sum, omega, v_dot);
+            py::dict d;
+            d["caster_normal"] = f.caster_normal;
+            d["wheel_normal"] = f.wheel_normal;
+            d["traction"] = f.traction;
+            return d;
+          },
+          py::arg("torque_sum"), py::arg("omega"), py::arg("v_dot"),
+          "Support forces [N] (caster_normal, wheel_normal, traction) for the summed torque, omega and dv/dt.")
+      .def("forward_acceleration", &TL::forward_acceleration, py::arg("torque_sum"), py::arg("omega") = 0.0,
+           "dv/dt of the nominal dynamics for the summed torque at omega.");
+
   using BP = BacksteppingParams<S>;
   py::class_<BP>(m, "BacksteppingParams", "Gains, limits, wheel PD and nominal geometry of a back-stepping controller.")
       .def(py::init([](const KanayamaGains<S>& gains, const VelocityLimits<S>& limits, const WheelPdParams<S>& pd,
-                       const WheelGeometry<S>& geometry) {
-             BP p{gains, limits, pd, geometry};
+                       const WheelGeometry<S>& geometry, const PL& physical) {
+             BP p{gains, limits, pd, geometry, physical};
              check(p.validate());
              return p;
            }),
            py::arg_v("gains", KanayamaGains<S>{}, "KanayamaGains()"), py::arg_v("limits", VelocityLimits<S>{}, "VelocityLimits()"),
-           py::arg_v("wheel_pd", WheelPdParams<S>{}, "WheelPdParams()"), py::arg_v("geometry", WheelGeometry<S>{}, "WheelGeometry()"))
+           py::arg_v("wheel_pd", WheelPdParams<S>{}, "WheelPdParams()"), py::arg_v("geometry", WheelGeometry<S>{}, "WheelGeometry()"),
+           py::arg_v("physical", PL{}, "PhysicalLimits()"))
       .def_readwrite("gains", &BP::gains)
       .def_readwrite("limits", &BP::limits)
       .def_readwrite("wheel_pd", &BP::wheel_pd)
       .def_readwrite("geometry", &BP::geometry)
+      .def_readwrite("physical", &BP::physical, "PhysicalLimits: the traction and tipping limits, when enabled")
       .def("validate", [](const BP& p) { check(p.validate()); });
 
   using CS = StepResult<ControlOutput<S>>;

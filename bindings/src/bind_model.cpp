@@ -38,6 +38,7 @@ void bind_status(py::module_& m) {
                      {"command_limited", Status::command_limited},
                      {"torque_saturated", Status::torque_saturated},
                      {"gains_clipped", Status::gains_clipped},
+                     {"traction_limited", Status::traction_limited},
                      {"fault_invalid_input", Status::fault_invalid_input},
                      {"fault_invalid_dt", Status::fault_invalid_dt}});
   m.def("is_fault", [](Status s) { return is_fault(s); }, py::arg("status"),
@@ -98,6 +99,9 @@ void bind_robot(py::module_& m) {
       .def_readwrite("wheel_radius", &R::wheel_radius, "R [m]")
       .def_readwrite("half_track", &R::half_track, "L [m], wheel-to-centre distance")
       .def_readwrite("com_offset", &R::com_offset, "d [m], centre of mass ahead of the axle midpoint A")
+      .def_readwrite("com_height", &R::com_height, "h [m], chassis centre of mass above the wheel axle")
+      .def_readwrite("caster_offset", &R::caster_offset, "c [m], caster contact ahead (+) or behind (-) the axle")
+      .def_readwrite("friction_coefficient", &R::friction_coefficient, "mu [-], wheel-floor friction coefficient")
       .def("geometry", &R::geometry, "The WheelGeometry (R, L) of this robot.")
       .def("total_mass", &R::total_mass, "m = m_c + 2 m_w [kg]")
       .def("yaw_inertia", &R::yaw_inertia, "I = I_c + m_c d^2 + 2 m_w L^2 + 2 I_m [kg m^2], about A")
@@ -109,7 +113,9 @@ void bind_robot(py::module_& m) {
                ", wheel_spin_inertia=" + repr_number(r.wheel_spin_inertia) +
                ", wheel_diameter_inertia=" + repr_number(r.wheel_diameter_inertia) +
                ", wheel_radius=" + repr_number(r.wheel_radius) + ", half_track=" + repr_number(r.half_track) +
-               ", com_offset=" + repr_number(r.com_offset) + ")";
+               ", com_offset=" + repr_number(r.com_offset) + ", com_height=" + repr_number(r.com_height) +
+               ", caster_offset=" + repr_number(r.caster_offset) +
+               ", friction_coefficient=" + repr_number(r.friction_coefficient) + ")";
       });
   // The kinematics accept a robot wherever they want a geometry.
   py::reinterpret_borrow<py::class_<WheelGeometry<S>>>(m.attr("WheelGeometry"))
@@ -218,22 +224,52 @@ void bind_plant(py::module_& m) {
       .def_readwrite("amplitude", &Dist::amplitude, "[N m]")
       .def_readwrite("frequency", &Dist::frequency, "f [Hz]")
       .def_readwrite("phase", &Dist::phase, "[rad]")
+      .def_readwrite("noise", &Dist::noise, "sigma [N m] of Gaussian torque noise per wheel, a sample per control period")
+      .def_readwrite("noise_seed", &Dist::noise_seed, "seed of the torque noise")
+      .def_readwrite("step_time", &Dist::step_time, "[s] start of the torque step")
+      .def_readwrite("step_duration", &Dist::step_duration, "[s] length of the torque step (0: none)")
+      .def_readwrite("step_torque", &Dist::step_torque, "[N m] torque of the step per wheel")
       .def(
-          "at", [](const Dist& d, S t) { return d.at(t); }, py::arg("t"), "The disturbance torque [tau_R, tau_L] at time t [N m].")
+          "at", [](const Dist& d, S t) { return d.at(t); }, py::arg("t"),
+          "Bias, sinusoid and step [tau_R, tau_L] at time t [N m] (the noise is per period: noise_at).")
+      .def(
+          "noise_at", [](const Dist& d, std::uint64_t k) { return d.noise_at(k); }, py::arg("period"),
+          "The torque noise held over control period k [N m].")
       .def("validate", [](const Dist& d) { check(d.validate()); });
+
+  using Act = ActuatorParams<S>;
+  py::class_<Act>(m, "ActuatorParams",
+                  "The motors between commanded and applied torque: a first-order lag and a DC motor's torque-speed "
+                  "limit (both off by default).")
+      .def(py::init([](S time_constant, S stall_torque, S no_load_speed) {
+             Act a{time_constant, stall_torque, no_load_speed};
+             check(a.validate());
+             return a;
+           }),
+           py::arg("time_constant") = 0.0, py::arg_v("stall_torque", Act{}.stall_torque, "inf"),
+           py::arg_v("no_load_speed", Act{}.no_load_speed, "inf"))
+      .def_readwrite("time_constant", &Act::time_constant, "T_a [s] of the lag (0: none)")
+      .def_readwrite("stall_torque", &Act::stall_torque, "tau_stall [N m] (inf: no limit)")
+      .def_readwrite("no_load_speed", &Act::no_load_speed, "wheel speed [rad/s] at which the driving torque is 0")
+      .def("limit", &Act::limit, py::arg("torque"), py::arg("wheel_speed"),
+           "The torque a motor turning at wheel_speed delivers when asked for torque [N m].")
+      .def("active", &Act::active)
+      .def("validate", [](const Act& a) { check(a.validate()); });
 
   using PP = PlantParams<S>;
   py::class_<PP>(m, "PlantParams", "Everything that defines the simulated robot.")
-      .def(py::init([](const RobotParams<S>& robot, const WheelFriction<S>& friction, const Dist& disturbance) {
-             PP p{robot, friction, disturbance};
+      .def(py::init([](const RobotParams<S>& robot, const WheelFriction<S>& friction, const Dist& disturbance,
+                       const Act& actuator) {
+             PP p{robot, friction, disturbance, actuator};
              check(p.validate());
              return p;
            }),
            py::arg_v("robot", RobotParams<S>{}, "RobotParams()"), py::arg_v("friction", WheelFriction<S>{}, "WheelFriction()"),
-           py::arg_v("disturbance", Dist{}, "TorqueDisturbance()"))
+           py::arg_v("disturbance", Dist{}, "TorqueDisturbance()"), py::arg_v("actuator", Act{}, "ActuatorParams()"))
       .def_readwrite("robot", &PP::robot)
       .def_readwrite("friction", &PP::friction)
       .def_readwrite("disturbance", &PP::disturbance)
+      .def_readwrite("actuator", &PP::actuator)
       .def("validate", [](const PP& p) { check(p.validate()); });
 
   using P = Plant<S>;
@@ -255,6 +291,26 @@ void bind_plant(py::module_& m) {
           py::arg("state"), py::arg("motor_torque"), py::arg("t"), py::arg("dt"), py::arg("substeps") = 10,
           "Advance over [t, t + dt] with the torque held: returns (new_state, Status). On a fault the state is "
           "returned unchanged.")
+      .def(
+          "step_actuated",
+          [](const P& p, const V5& state, const V2& lagged_torque, const V2& command, S t, S dt, int substeps) {
+            V5 next = state;
+            ActuatorState<S> a{lagged_torque};
+            PlantStepInfo<S> info;
+            const Status s = p.step(next, a, command, t, dt, substeps, &info);
+            py::dict d;
+            d["state"] = next;
+            d["lagged_torque"] = a.torque;
+            d["applied_torque"] = info.applied_torque;
+            d["wheel_angle_change"] = info.wheel_angle_change;
+            d["status"] = s;
+            return d;
+          },
+          py::arg("state"), py::arg("lagged_torque"), py::arg("command"), py::arg("t"), py::arg("dt"),
+          py::arg("substeps") = 10,
+          "One period with the motors' lag state carried (ActuatorParams) and the torque noise of period "
+          "round(t / dt): a dict of state, lagged_torque (at t + dt), applied_torque (at t), wheel_angle_change "
+          "[rad] and status.")
       .def_property_readonly("params", &P::params)
       .def_property_readonly("dynamics", &P::dynamics, py::return_value_policy::reference_internal);
 }

@@ -109,9 +109,23 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("learning_rate", &EX::learning_rate, "offline SGD step")
       .def("validate", [](const EX& p) { check(p.validate()); });
 
+  using LC = LatencyCompensation<S>;
+  py::class_<LC>(m, "LatencyCompensation",
+                 "Predict the measured pose forward over `delay` from the controller's own commands "
+                 "(controller.latency_compensation).")
+      .def(py::init([](S delay) {
+             LC l{delay};
+             check(l.validate());
+             return l;
+           }),
+           py::arg("delay") = 0.0)
+      .def_readwrite("delay", &LC::delay, "[s]; 0 = off")
+      .def("validate", [](const LC& p) { check(p.validate()); });
+
   cc.def_readwrite("computed_torque", &CC::computed_torque, "K4 and nominal friction of computed-torque")
       .def_readwrite("nn_computed_torque", &CC::nn_computed_torque, "network, tuning law and K_w of nn-computed-torque")
-      .def_readwrite("excitation", &CC::excitation, "adaptive-nn's identification run (pre-training)");
+      .def_readwrite("excitation", &CC::excitation, "adaptive-nn's identification run (pre-training)")
+      .def_readwrite("latency_compensation", &CC::latency_compensation, "LatencyCompensation of any controller type");
 }
 
 // ---------------------------------------------------------------------------
@@ -186,6 +200,32 @@ void bind_config(py::module_& m) {
   bind_optional_sections(cc);
   bind_controller_sections(m, cc);
 
+  bind_enum<Feedback>(m, "Feedback", false, "Where the controller's pose comes from.",
+                      {{"truth", Feedback::truth}, {"odometry", Feedback::odometry}});
+  using SP = SensorParams<S>;
+  py::class_<SP>(m, "SensorParams",
+                 "What the controller sees (the `sensors:` section): feedback, encoders, noise, delay, dropout, "
+                 "blackout. All off by default (the true state).")
+      .def(py::init<>())
+      .def_readwrite("feedback", &SP::feedback, "Feedback.truth or Feedback.odometry")
+      .def_readwrite("encoder_ticks_per_rev", &SP::encoder_ticks_per_rev, "0 = exact wheel angles")
+      .def_readwrite("pose_noise", &SP::pose_noise, "[sigma_x m, sigma_y m, sigma_theta rad]")
+      .def_readwrite("velocity_noise", &SP::velocity_noise, "[sigma_v m/s, sigma_omega rad/s]")
+      .def_readwrite("delay", &SP::delay, "[s], a whole number of control periods")
+      .def_readwrite("dropout", &SP::dropout, "probability per period that a measurement is lost")
+      .def_readwrite("blackout", &SP::blackout, "[t_start, t_end) [s] of lost measurements; [inf, inf] = none")
+      .def_readwrite("seed", &SP::seed)
+      .def_readwrite("odometry_geometry", &SP::odometry_geometry, "R, L the odometry integrates with")
+      .def("ideal", &SP::ideal, "True when the controller sees the true state.")
+      .def("validate", [](const SP& p, S period) { check(p.validate(period)); }, py::arg("control_period"));
+  py::class_<SensorModel<S>>(m, "SensorModel", "The measurement chain of a SensorParams, one period at a time.")
+      .def(py::init<const SP&, S>(), py::arg("params"), py::arg("control_period"))
+      .def("reset", &SensorModel<S>::reset, py::arg("truth"), "Start over at the true state at t = 0.")
+      .def("measure", &SensorModel<S>::measure, py::arg("period"), py::arg("truth"), py::arg("wheel_angle_change"),
+           "What the controller gets at period k from the true state and the wheel angle change of the period "
+           "that just ended (NaN when lost).")
+      .def_property_readonly("odometry", &SensorModel<S>::odometry, "The dead-reckoned pose.");
+
   using SC = ScenarioConfig;
   py::class_<SC>(m, "ScenarioConfig",
                  "A whole scenario, as a YAML file describes it. Fields are editable; build one with "
@@ -201,6 +241,7 @@ void bind_config(py::module_& m) {
       .def_readwrite("robot", &SC::robot, "the controller's nominal model")
       .def_readwrite("plant", &SC::plant, "the simulated robot (model uncertainty: differs from robot)")
       .def_readwrite("controller", &SC::controller)
+      .def_readwrite("sensors", &SC::sensors, "what the controller sees (SensorParams)")
       .def("periods", [](const SC& s) { return s.simulation_params<S>().periods(); },
            "Control periods the run has (rows of its log).")
       .def("copy", [](const SC& s) { return SC(s); })

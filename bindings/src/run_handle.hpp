@@ -43,7 +43,7 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
   const std::string scalar_name = scalar;
   py::class_<H>(m, name,
                 (std::string("A scenario built for one controller, in ") + scalar +
-                 ": run() it (the GIL is released), then read its log (a read-only N x 24 view of the run's own "
+                 ": run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own "
                  "buffer) and metrics.")
                     .c_str())
       .def(py::init([](const ScenarioConfig& config, const std::string& controller) {
@@ -80,7 +80,7 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
       .def_property_readonly("controller", [](const H& h) { return h.controller; })
       .def_property_readonly("scalar", [scalar_name](const H&) { return scalar_name; })
       .def_property_readonly("log", &log_view<Scalar>,
-                             "The log so far: a read-only (rows x 24) array viewing the run's buffer, columns "
+                             "The log so far: a read-only (rows x 31) array viewing the run's buffer, columns "
                              "log_column_names.")
       .def(
           "metrics", [](const H& h, double reach_threshold) { return h.run->simulation().metrics(reach_threshold); },

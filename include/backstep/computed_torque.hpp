@@ -93,11 +93,12 @@ struct ComputedTorqueParams {
   ComputedTorqueLoop<Scalar> loop;
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m] (the PD loop's limit)
   bool curvature_keeping = true;   ///< scale both torques together when one saturates
+  PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits
 
-  /// Gains, limits, torque limit and curvature keeping of the PD baseline.
+  /// Gains, limits, torque limit, curvature keeping and physical limits of the PD baseline.
   static ComputedTorqueParams from(const BacksteppingParams<Scalar>& b, const RobotParams<Scalar>& model,
                                    const ComputedTorqueLoop<Scalar>& loop) {
-    return {b.gains, b.limits, model, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping};
+    return {b.gains, b.limits, model, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical};
   }
 
   ParamError validate() const noexcept {
@@ -106,6 +107,7 @@ struct ComputedTorqueParams {
     if (!(e = limits.validate()).ok()) return e;
     if (!(e = model.validate()).ok()) return e;
     if (!(e = loop.validate()).ok()) return e;
+    if (!(e = physical.validate()).ok()) return e;
     return check_positive("controller.wheel_pd.torque_max", torque_max);
   }
 };
@@ -114,11 +116,15 @@ namespace detail {
 /// The kinematic half both computed-torque controllers share: the checks of
 /// the measured state and dt, then Kanayama's law with its rate limiter.
 template <class Scalar>
-Status kinematic_step(KanayamaController<Scalar>& kinematic, const ReferenceSample<Scalar>& ref,
-                      const PlantState<Scalar>& measured, const KanayamaGains<Scalar>& gains, Scalar dt,
-                      KanayamaOutput<Scalar>& out) noexcept {
+Status kinematic_step(KanayamaController<Scalar>& kinematic, PhysicalLimiter<Scalar>& physical,
+                      const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
+                      const KanayamaGains<Scalar>& gains, Scalar dt, KanayamaOutput<Scalar>& out) noexcept {
   if (!valid_dt(dt)) return Status::fault_invalid_dt;
   if (!all_finite(measured)) return Status::fault_invalid_input;
+  if (physical.enabled()) {
+    const Vec2<Scalar> a = physical.acceleration_range(measured[4]);
+    kinematic.set_acceleration_range(a[0], a[1]);
+  }
   return kinematic.step(ref, Vec3<Scalar>(measured.template head<3>()), gains, dt, out);
 }
 }  // namespace detail
@@ -129,7 +135,7 @@ class ComputedTorqueController final : public Controller<Scalar> {
  public:
   /// Validates (throws InvalidParameter) and evaluates M̄, N, B̄⁻¹, F̄ once.
   explicit ComputedTorqueController(const ComputedTorqueParams<Scalar>& p = {})
-      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits) {
+      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), physical_(p.physical) {
     WheelFriction<Scalar> friction;
     friction.viscous = p.loop.model_viscous_friction;
     const ReducedDynamics<Scalar> model(p.model, friction);
@@ -143,7 +149,7 @@ class ComputedTorqueController final : public Controller<Scalar> {
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     const Vec2<Scalar> last_command = kinematic_.last_command();
-    const Status s = detail::kinematic_step(kinematic_, ref, measured, p_.gains, dt, kin_);
+    Status s = detail::kinematic_step(kinematic_, physical_, ref, measured, p_.gains, dt, kin_);
     if (is_fault(s)) return fault_output(out, s);
     const Vec2<Scalar> eta = measured.template tail<2>();
     const Vec2<Scalar> e_c = kin_.command - eta;
@@ -155,7 +161,7 @@ class ComputedTorqueController final : public Controller<Scalar> {
     }
     unsaturated_ = tau;
     bool saturated = false;
-    out.torque = saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated);
+    out.torque = physical_.clip(saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated), s);
     out.command = kin_.command;
     out.error = kin_.error;
     out.gains = p_.gains.vector();
@@ -177,6 +183,7 @@ class ComputedTorqueController final : public Controller<Scalar> {
  private:
   ComputedTorqueParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;
+  PhysicalLimiter<Scalar> physical_;
   KanayamaOutput<Scalar> kin_;
   Mat2<Scalar> M_, N_, F_, B_inv_;
   Vec2<Scalar> unsaturated_ = Vec2<Scalar>::Zero();
@@ -410,10 +417,11 @@ struct NnComputedTorqueParams {
   NnComputedTorqueLoop<Scalar> loop;
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m] (the PD loop's limit)
   bool curvature_keeping = true;
+  PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (needs the robot's masses)
 
-  /// Gains, limits, geometry, torque limit and curvature keeping of the PD baseline.
+  /// Gains, limits, geometry, torque limit, curvature keeping and physical limits of the PD baseline.
   static NnComputedTorqueParams from(const BacksteppingParams<Scalar>& b, const NnComputedTorqueLoop<Scalar>& loop) {
-    return {b.gains, b.limits, b.geometry, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping};
+    return {b.gains, b.limits, b.geometry, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical};
   }
 
   ParamError validate() const noexcept {
@@ -422,6 +430,7 @@ struct NnComputedTorqueParams {
     if (!(e = limits.validate()).ok()) return e;
     if (!(e = geometry.validate()).ok()) return e;
     if (!(e = loop.validate()).ok()) return e;
+    if (!(e = physical.validate()).ok()) return e;
     return check_positive("controller.wheel_pd.torque_max", torque_max);
   }
 };
@@ -434,14 +443,17 @@ class NnComputedTorqueController final : public Controller<Scalar> {
   using Net = FierroLewisNet<Scalar, kInputs, Hidden, 2>;
 
   explicit NnComputedTorqueController(const NnComputedTorqueParams<Scalar>& p = {})
-      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), net_(p.loop.seed, p.loop.init_scale),
+      : p_((throw_if_invalid(p.validate()), p)),
+        kinematic_(p.limits),
+        physical_(p.physical),
+        net_(p.loop.seed, p.loop.init_scale),
         initial_(net_) {}
 
   /// One period. Real-time safe.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     const Vec2<Scalar> last_command = kinematic_.last_command();
-    const Status s = detail::kinematic_step(kinematic_, ref, measured, p_.gains, dt, kin_);
+    Status s = detail::kinematic_step(kinematic_, physical_, ref, measured, p_.gains, dt, kin_);
     if (is_fault(s)) return fault_output(out, s);
     const Vec2<Scalar> eta = measured.template tail<2>();
     const NnComputedTorqueLoop<Scalar>& c = p_.loop;
@@ -462,13 +474,17 @@ class NnComputedTorqueController final : public Controller<Scalar> {
     robust_gain_ = robust_gain;
     unsaturated_ = tau;
     bool saturated = false;
-    out.torque = saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated);
+    Status clip = Status::ok;
+    out.torque = physical_.clip(saturate_torque(unsaturated_, p_.torque_max, p_.curvature_keeping, &saturated), clip);
+    s |= clip;
     out.command = kin_.command;
     out.error = kin_.error;
     out.gains = p_.gains.vector();
     out.velocity_error = kin_.command - eta;
     tuned_ = false;
-    if (!saturated || c.learn_when_saturated) tuned_ = !is_fault(net_.tune(e_w_, dt, c.tuning));
+    // Anti-windup: a clipped torque (either limit) is not the network's error.
+    const bool clipped = saturated || has(clip, Status::traction_limited);
+    if (!clipped || c.learn_when_saturated) tuned_ = !is_fault(net_.tune(e_w_, dt, c.tuning));
     return saturated ? s | Status::torque_saturated : s;
   }
 
@@ -503,6 +519,7 @@ class NnComputedTorqueController final : public Controller<Scalar> {
  private:
   NnComputedTorqueParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;
+  PhysicalLimiter<Scalar> physical_;
   KanayamaOutput<Scalar> kin_;
   Net net_;
   Net initial_;

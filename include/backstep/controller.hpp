@@ -5,6 +5,7 @@
 
 #include "backstep/kanayama.hpp"
 #include "backstep/plant.hpp"
+#include "backstep/traction_limits.hpp"
 #include "backstep/wheel_pd.hpp"
 
 namespace backstep {
@@ -49,12 +50,14 @@ struct BacksteppingParams {
   VelocityLimits<Scalar> limits;
   WheelPdParams<Scalar> wheel_pd;
   WheelGeometry<Scalar> geometry;  ///< the controller's nominal R and L (for inverse kinematics)
+  PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (controller.limits.physical)
 
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
     if (!(e = limits.validate()).ok()) return e;
     if (!(e = wheel_pd.validate()).ok()) return e;
+    if (!(e = physical.validate()).ok()) return e;
     return geometry.validate();
   }
 };
@@ -66,7 +69,7 @@ template <class Scalar>
 class BacksteppingCore {
  public:
   explicit BacksteppingCore(const BacksteppingParams<Scalar>& p)
-      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd) {}
+      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd), physical_(p.physical) {}
 
   void reset(const PlantState<Scalar>& measured) noexcept {
     kinematic_.reset(measured.template tail<2>());
@@ -89,7 +92,11 @@ class BacksteppingCore {
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(velocity)) return fail(out, Status::fault_invalid_input);
     const Vec2<Scalar> last_command = kinematic_.last_command();
-    const Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
+    if (physical_.enabled()) {
+      const Vec2<Scalar> a = physical_.acceleration_range(velocity[1]);
+      kinematic_.set_acceleration_range(a[0], a[1]);
+    }
+    Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
     if (is_fault(s)) return fail(out, s);
     const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
     const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);
@@ -98,7 +105,7 @@ class BacksteppingCore {
       kinematic_.reset(last_command);  // a faulted step leaves no trace in the rate limiter
       return fail(out, sp);
     }
-    out.torque = pd_out_.torque;
+    out.torque = physical_.clip(pd_out_.torque, s);
     out.command = kin_.command;
     out.error = kin_.error;
     out.gains = gains.vector();
@@ -116,6 +123,7 @@ class BacksteppingCore {
   BacksteppingParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;
   WheelPd<Scalar> pd_;
+  PhysicalLimiter<Scalar> physical_;
   KanayamaOutput<Scalar> kin_;
   WheelPdOutput<Scalar> pd_out_;
 };

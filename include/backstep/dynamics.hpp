@@ -32,6 +32,11 @@ struct RobotParams {
   Scalar wheel_radius = Scalar(0.095);       ///< R [m]
   Scalar half_track = Scalar(0.24);          ///< L [m]
   Scalar com_offset = Scalar(0.05);          ///< d [m] CoM ahead of the axle midpoint A
+  // The support geometry. The planar dynamics do not use it; the traction
+  // and tipping limits (traction_limits.hpp) and a physics engine do.
+  Scalar com_height = Scalar(0);             ///< h [m] chassis CoM above the wheel axle (0: at axle height)
+  Scalar caster_offset = Scalar(0.25);       ///< c [m] caster contact ahead (+) or behind (−) the axle midpoint
+  Scalar friction_coefficient = Scalar(0.8); ///< μ [-] wheel–floor (Coulomb) friction coefficient
 
   WheelGeometry<Scalar> geometry() const noexcept { return {wheel_radius, half_track}; }
 
@@ -54,6 +59,12 @@ struct RobotParams {
     if (!(e = check_positive("robot.wheel_radius", wheel_radius)).ok()) return e;
     if (!(e = check_positive("robot.half_track", half_track)).ok()) return e;
     if (!(e = check_finite("robot.com_offset", com_offset)).ok()) return e;
+    if (!(e = check_finite("robot.com_height", com_height)).ok()) return e;
+    if (!(com_height > -wheel_radius))
+      return {"robot.com_height", double(com_height), "> -robot.wheel_radius (the centre of mass above the floor)"};
+    if (!std::isfinite(caster_offset) || caster_offset == Scalar(0))
+      return {"robot.caster_offset", double(caster_offset), "a finite, non-zero distance from the axle"};
+    if (!(e = check_positive("robot.friction_coefficient", friction_coefficient)).ok()) return e;
     // Perpendicular-axis theorem: a rigid wheel has I_spin ≤ 2 I_diameter
     // (equality for a thin disc). A small tolerance admits rounded inputs.
     if (wheel_spin_inertia > Scalar(2) * wheel_diameter_inertia * Scalar(1 + 1e-6))

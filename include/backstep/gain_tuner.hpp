@@ -12,11 +12,15 @@
 // G comes from the model's equations (`kinematic_sensitivity`) or from a
 // network that learned the robot (direct_model.hpp). The update is
 //
-//   α ← clip(α − m ⊙ (η ⊙ ∂J/∂α / (1 + ‖∂J/∂α‖/g₀) + σ dt (α − α₀)), K_min, K_max)
+//   α ← clip(α − m ⊙ (s η ⊙ ∂J/∂α / (1 + ‖∂J/∂α‖/g₀) + σ dt (α − α₀)), K_min, K_max)
 //
 // with per-gain rates η, the adapted-gain mask m, a soft normalisation of
-// the gradient (g₀; off when 0), leakage σ towards the initial gains α₀ and
-// a projection that keeps every gain positive (Kanayama's stability needs it).
+// the gradient (g₀; off when 0), leakage σ towards the initial gains α₀, a
+// projection that keeps every gain positive (Kanayama's stability needs it)
+// and a dead zone s ∈ [0, 1] against measurement noise: with
+// ρ = ‖(e_pos/δ_pos, e_θ/δ_θ)‖, s = max(0, 1 − 1/ρ), so errors the size of
+// the noise move nothing and large ones adapt at the full rate, with no
+// jump at the zone's edge (off when δ = 0).
 #pragma once
 
 #include "backstep/kanayama.hpp"
@@ -51,6 +55,9 @@ struct GainTunerParams {
   /// capping K_y). The one-step cost rewards a stiffer lateral loop without
   /// seeing its oscillation; this projection is what stops that. 0 disables.
   Scalar min_damping = Scalar(1);
+  /// [δ_pos, δ_θ] [m, rad]: the dead zone's size, about 3 σ of the
+  /// measurement noise; 0 = off (a component that is 0 does not count).
+  Vec2<Scalar> dead_zone = Vec2<Scalar>::Zero();
 
   ParamError validate() const noexcept {
     ParamError e;
@@ -72,6 +79,8 @@ struct GainTunerParams {
     if (!(e = check_nonnegative("controller.adaptive.gradient_scale", gradient_scale)).ok()) return e;
     if (!(e = check_nonnegative("controller.adaptive.min_damping", min_damping)).ok()) return e;
     if (min_damping > Scalar(5)) return {"controller.adaptive.min_damping", double(min_damping), "in [0, 5]"};
+    if (!(e = check_nonnegative("controller.adaptive.dead_zone[0]", dead_zone[0])).ok()) return e;
+    if (!(e = check_nonnegative("controller.adaptive.dead_zone[1]", dead_zone[1])).ok()) return e;
     return check_nonnegative("controller.adaptive.leakage", leakage);
   }
 };
@@ -157,6 +166,7 @@ class GainTuner {
     if (!all_finite(g)) return Status::fault_invalid_input;
     gradient_ = g;
     if (p_.gradient_scale > Scalar(0)) g /= (Scalar(1) + g.norm() / p_.gradient_scale);
+    if ((p_.dead_zone.array() > Scalar(0)).any()) g *= dead_zone_scale(error);
     const Vec3<Scalar> step = p_.learning_rate.cwiseProduct(g) + (p_.leakage * dt) * (gains_ - nominal_);
     Status s = Status::ok;
     for (int i = 0; i < 3; ++i) {
@@ -200,6 +210,14 @@ class GainTuner {
       gains_[1] = std::max(std::min(gains_[1], r * r), p_.k_min[1]);
     }
     return Status::gains_clipped;
+  }
+
+  // s = max(0, 1 − 1/ρ) of the file comment.
+  Scalar dead_zone_scale(const Vec3<Scalar>& e) const noexcept {
+    Scalar rho2 = Scalar(0);
+    if (p_.dead_zone[0] > Scalar(0)) rho2 += (e[0] * e[0] + e[1] * e[1]) / (p_.dead_zone[0] * p_.dead_zone[0]);
+    if (p_.dead_zone[1] > Scalar(0)) rho2 += (e[2] * e[2]) / (p_.dead_zone[1] * p_.dead_zone[1]);
+    return rho2 > Scalar(1) ? Scalar(1) - Scalar(1) / std::sqrt(rho2) : Scalar(0);
   }
 
   GainTunerParams<Scalar> p_;

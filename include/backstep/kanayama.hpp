@@ -84,6 +84,14 @@ class KanayamaController {
   /// Start the rate limiter from a known command (e.g. the measured velocity).
   void reset(const Vec2<Scalar>& last_command = Vec2<Scalar>::Zero()) noexcept { last_ = last_command; }
 
+  /// Bound v̇_c further to [lo, hi] (within ±accel_max), from the next step
+  /// on: the traction and tipping limits of the moment (traction_limits.hpp).
+  /// Real-time safe.
+  void set_acceleration_range(Scalar lo, Scalar hi) noexcept {
+    accel_lo_ = lo;
+    accel_hi_ = hi;
+  }
+
   /// One control period. Real-time safe. On a fault `out` holds a zero
   /// command rate and the last valid command, and the state is unchanged.
   Status step(const ReferenceSample<Scalar>& ref, const Vec3<Scalar>& pose, const KanayamaGains<Scalar>& gains,
@@ -116,6 +124,16 @@ class KanayamaController {
       if (clipped != c[i]) status |= Status::command_limited;
       c[i] = clipped;
     }
+    if (accel_lo_ > -std::numeric_limits<Scalar>::infinity() || accel_hi_ < std::numeric_limits<Scalar>::infinity()) {
+      // The physical range, never beyond the speed limit nor outward of the
+      // symmetric one (a range that excludes the last command's own rate
+      // pulls towards it).
+      const Scalar lo = std::max(-max_speed[0], last_[0] + accel_lo_ * dt);
+      const Scalar hi = std::min(max_speed[0], last_[0] + accel_hi_ * dt);
+      const Scalar clipped = lo <= hi ? std::min(std::max(c[0], lo), hi) : c[0];
+      if (clipped != c[0]) status |= Status::traction_limited;
+      c[0] = clipped;
+    }
     out.command_rate = (c - last_) / dt;
     out.command = c;
     last_ = c;
@@ -134,6 +152,7 @@ class KanayamaController {
 
   VelocityLimits<Scalar> limits_;
   Vec2<Scalar> last_ = Vec2<Scalar>::Zero();
+  Scalar accel_lo_ = -std::numeric_limits<Scalar>::infinity(), accel_hi_ = std::numeric_limits<Scalar>::infinity();
 };
 
 }  // namespace backstep

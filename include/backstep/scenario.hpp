@@ -13,6 +13,7 @@
 #include "backstep/controller.hpp"
 #include "backstep/direct_model.hpp"
 #include "backstep/identification.hpp"
+#include "backstep/latency_compensation.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
 
@@ -60,6 +61,7 @@ struct ControllerConfig {
   ExcitationParams<double> excitation;       ///< the identification run
   ComputedTorqueLoop<double> computed_torque;       ///< K₄ and nominal friction of computed-torque
   NnComputedTorqueLoop<double> nn_computed_torque;  ///< network, tuning law and K_w of nn-computed-torque
+  LatencyCompensation<double> latency_compensation;  ///< predict the pose over the measurement delay (any type)
 };
 
 /// The controller names the library knows, for help texts and errors.
@@ -80,6 +82,7 @@ struct ScenarioConfig {
   RobotParams<double> robot;  ///< the controller's nominal model
   PlantParams<double> plant;  ///< the simulated robot (its own parameters: model uncertainty)
   ControllerConfig controller;
+  SensorParams<double> sensors;  ///< what the controller sees (odometry_geometry: filled from `robot`)
 
   template <class Scalar>
   SimulationParams<Scalar> simulation_params() const {
@@ -89,6 +92,16 @@ struct ScenarioConfig {
     p.duration = Scalar(duration);
     p.initial_state << Scalar(initial_pose[0]), Scalar(initial_pose[1]), Scalar(initial_pose[2]),
         Scalar(initial_velocity[0]), Scalar(initial_velocity[1]);
+    SensorParams<Scalar>& m = p.sensors;
+    m.feedback = sensors.feedback;
+    m.encoder_ticks_per_rev = sensors.encoder_ticks_per_rev;
+    m.pose_noise = sensors.pose_noise.cast<Scalar>();
+    m.velocity_noise = sensors.velocity_noise.cast<Scalar>();
+    m.delay = Scalar(sensors.delay);
+    m.dropout = Scalar(sensors.dropout);
+    m.blackout = sensors.blackout.cast<Scalar>();
+    m.seed = sensors.seed;
+    m.odometry_geometry = {Scalar(robot.wheel_radius), Scalar(robot.half_track)};  // the robot's own R, L
     return p;
   }
 };
@@ -102,7 +115,8 @@ template <class Scalar>
 RobotParams<Scalar> cast_robot(const RobotParams<double>& r) {
   return {Scalar(r.chassis_mass),       Scalar(r.chassis_inertia),        Scalar(r.wheel_mass),
           Scalar(r.wheel_spin_inertia), Scalar(r.wheel_diameter_inertia), Scalar(r.wheel_radius),
-          Scalar(r.half_track),         Scalar(r.com_offset)};
+          Scalar(r.half_track),         Scalar(r.com_offset),             Scalar(r.com_height),
+          Scalar(r.caster_offset),      Scalar(r.friction_coefficient)};
 }
 }  // namespace detail
 
@@ -146,6 +160,13 @@ PlantParams<Scalar> plant_params(const ScenarioConfig& s) {
   p.disturbance.amplitude = detail::cast2<Scalar>(s.plant.disturbance.amplitude);
   p.disturbance.frequency = Scalar(s.plant.disturbance.frequency);
   p.disturbance.phase = detail::cast2<Scalar>(s.plant.disturbance.phase);
+  p.disturbance.noise = detail::cast2<Scalar>(s.plant.disturbance.noise);
+  p.disturbance.noise_seed = s.plant.disturbance.noise_seed;
+  p.disturbance.step_time = Scalar(s.plant.disturbance.step_time);
+  p.disturbance.step_duration = Scalar(s.plant.disturbance.step_duration);
+  p.disturbance.step_torque = detail::cast2<Scalar>(s.plant.disturbance.step_torque);
+  p.actuator = {Scalar(s.plant.actuator.time_constant), Scalar(s.plant.actuator.stall_torque),
+                Scalar(s.plant.actuator.no_load_speed)};
   return p;
 }
 
@@ -162,6 +183,8 @@ BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   p.wheel_pd.torque_max = Scalar(b.wheel_pd.torque_max);
   p.wheel_pd.curvature_keeping = b.wheel_pd.curvature_keeping;
   p.geometry = {Scalar(s.robot.wheel_radius), Scalar(s.robot.half_track)};
+  p.physical.enabled = b.physical.enabled;
+  p.physical.robot = detail::cast_robot<Scalar>(s.robot);
   return p;
 }
 
@@ -178,6 +201,7 @@ GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   p.gradient_scale = Scalar(a.gradient_scale);
   p.leakage = Scalar(a.leakage);
   p.min_damping = Scalar(a.min_damping);
+  p.dead_zone = a.dead_zone.cast<Scalar>();
   return p;
 }
 
@@ -228,12 +252,30 @@ DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationRep
 template <class Scalar>
 using AdaptiveNnController = AdaptiveBacksteppingController<Scalar, DirectModel<Scalar>>;
 
+namespace detail {
+template <class Scalar>
+std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s, const std::string& t);
+}  // namespace detail
+
 /// The controller `type` names, built for this scenario (`type` overrides
-/// the scenario's own when not empty). Throws std::invalid_argument for an
-/// unknown name.
+/// the scenario's own when not empty), wrapped in a
+/// LatencyCompensatedController when controller.latency_compensation.delay
+/// is set. Throws std::invalid_argument for an unknown name.
 template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, const std::string& type = "") {
-  const std::string& t = type.empty() ? s.controller.type : type;
+  std::unique_ptr<Controller<Scalar>> c = detail::make_bare_controller<Scalar>(s, type.empty() ? s.controller.type : type);
+  const LatencyCompensation<double>& lc = s.controller.latency_compensation;
+  if (!(lc.delay > 0)) return c;
+  using Compensated = LatencyCompensatedController<Scalar>;
+  if (lc.delay > 256 * s.control_period * (1 + 1e-9))
+    throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
+                      "at most 256 control periods (the command history's capacity)"});
+  return std::make_unique<Compensated>(std::move(c), LatencyCompensation<Scalar>{Scalar(lc.delay)});
+}
+
+namespace detail {
+template <class Scalar>
+std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s, const std::string& t) {
   if (t == "fixed") return std::make_unique<FixedGainController<Scalar>>(backstepping_params<Scalar>(s));
   if (t == "adaptive-exact") {
     const AdaptiveParams<Scalar> p{backstepping_params<Scalar>(s), tuner_params<Scalar>(s)};
@@ -255,6 +297,7 @@ std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, con
   for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("controller.type = " + t + ": expected one of " + known);
 }
+}  // namespace detail
 
 /// The paper's four scenarios with MATH.md's defaults ("linear",
 /// "sinusoidal", "rectangular", "circular"), plant = nominal model, and

@@ -1,9 +1,12 @@
 // Floor 5: the closed loop. Trajectory → controller → plant, one control
 // period at a time, into a log allocated once at construction.
 //
-// Row k of the log holds the state measured at t_k = k T and the commands
-// computed from it and applied over [t_k, t_k + T). The plant is integrated
-// over that interval by `substeps` RK4 steps with the torque held.
+// Row k of the log holds the true state at t_k = k T, what the controller
+// measured of it (sensors.hpp: the true state itself by default) and the
+// commands computed from that and applied over [t_k, t_k + T). The plant is
+// integrated over that interval by `substeps` RK4 steps with the torque
+// command held. The controller's errors e_x, e_y, e_θ are from the measured
+// state; the metrics are from the true tracking error.
 #pragma once
 
 #include <array>
@@ -12,6 +15,7 @@
 
 #include "backstep/controller.hpp"
 #include "backstep/metrics.hpp"
+#include "backstep/sensors.hpp"
 #include "backstep/trajectory.hpp"
 
 namespace backstep {
@@ -22,6 +26,7 @@ struct SimulationParams {
   int substeps = 10;                     ///< RK4 steps per control period
   Scalar duration = Scalar(20);          ///< [s]
   PlantState<Scalar> initial_state = PlantState<Scalar>::Zero();  ///< [x, y, θ, v, ω] at t = 0
+  SensorParams<Scalar> sensors;  ///< what the controller sees (default: the true state)
 
   /// Number of control periods (rows of the log).
   long periods() const noexcept { return long(std::llround(double(duration) / double(control_period))); }
@@ -37,7 +42,7 @@ struct SimulationParams {
       return {"duration", double(duration), "at most 1e9 control periods"};
     for (int i = 0; i < 5; ++i)
       if (!std::isfinite(initial_state[i])) return {"initial_pose / initial_velocity", double(initial_state[i]), "finite values"};
-    return {};
+    return sensors.validate(control_period);
   }
 };
 
@@ -53,19 +58,23 @@ struct LogRow {
   Scalar v_c, omega_c;
   Scalar tau_r, tau_l;
   Scalar k_x, k_y, k_theta;
-  Scalar e_v, e_omega;  ///< velocity tracking errors v_c − v, ω_c − ω
+  Scalar e_v, e_omega;  ///< velocity tracking errors v_c − v_m, ω_c − ω_m (as the controller saw them)
   Scalar status;        ///< the controller's Status bits, as a number
+  Scalar x_m, y_m, theta_m, v_m, omega_m;  ///< what the controller measured (NaN: the measurement was lost)
+  Scalar tau_r_applied, tau_l_applied;     ///< the motor torques applied at t_k (after lag and torque–speed limit)
 };
 
-constexpr int kLogColumns = 24;
+constexpr int kLogColumns = 31;
 /// Column names, in LogRow's order, as the CSV header and Python use them.
 inline constexpr std::array<const char*, kLogColumns> kLogColumnNames = {
     "t",   "x",     "y",     "theta", "x_r", "y_r",   "theta_r", "v_r",  "omega_r", "e_x",     "e_y",   "e_theta",
-    "v",   "omega", "v_c",   "omega_c", "tau_r", "tau_l", "k_x",  "k_y",     "k_theta", "e_v", "e_omega", "status"};
+    "v",   "omega", "v_c",   "omega_c", "tau_r", "tau_l", "k_x",  "k_y",     "k_theta", "e_v", "e_omega", "status",
+    "x_m", "y_m",   "theta_m", "v_m", "omega_m", "tau_r_applied", "tau_l_applied"};
 /// SI units of each column, for CSV readers and plot labels.
 inline constexpr std::array<const char*, kLogColumns> kLogColumnUnits = {
     "s", "m", "m", "rad", "m", "m", "rad", "m/s", "rad/s", "m", "m", "rad",
-    "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits"};
+    "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits",
+    "m", "m", "rad", "m/s", "rad/s", "N m", "N m"};
 
 template <class Scalar>
 class Simulation {
@@ -74,7 +83,13 @@ class Simulation {
   /// Allocates the log (not real-time).
   Simulation(const Trajectory<Scalar>& trajectory, const Plant<Scalar>& plant, Controller<Scalar>& controller,
              const SimulationParams<Scalar>& params)
-      : traj_(trajectory), plant_(plant), ctrl_(controller), p_((throw_if_invalid(params.validate()), params)) {
+      : traj_(trajectory),
+        plant_(plant),
+        ctrl_(controller),
+        p_((throw_if_invalid(params.validate()), params)),
+        sensors_(p_.sensors, p_.control_period),
+        sensing_(!p_.sensors.ideal()),
+        actuated_(plant.params().actuator.active()) {
     static_assert(sizeof(LogRow<Scalar>) == kLogColumns * sizeof(Scalar), "LogRow must be densely packed");
     log_.reserve(std::size_t(p_.periods()));
     reset();
@@ -85,7 +100,12 @@ class Simulation {
     k_ = 0;
     state_ = p_.initial_state;
     log_.clear();
-    ctrl_.reset(state_);
+    sensors_.reset(state_);
+    wheel_change_.setZero();
+    actuator_ = ActuatorState<Scalar>{};
+    const PlantState<Scalar> first = sensing_ ? sensors_.measure(0, state_, wheel_change_) : state_;
+    sensors_.reset(state_);  // measure() above only to start the controller from what it would see
+    ctrl_.reset(all_finite(first) ? first : state_);
     faults_ = 0;
   }
 
@@ -98,8 +118,9 @@ class Simulation {
     const Scalar T = p_.control_period;
     const Scalar t = Scalar(double(k_) * double(T));  // no accumulated round-off in t
     const ReferenceSample<Scalar> ref = traj_.sample(t);
+    const PlantState<Scalar> measured = sensing_ ? sensors_.measure(k_, state_, wheel_change_) : state_;
     ControlOutput<Scalar> out;
-    Status s = ctrl_.step(ref, state_, T, out);
+    Status s = ctrl_.step(ref, measured, T, out);
     if (is_fault(s)) {
       out.torque.setZero();
       ++faults_;
@@ -116,8 +137,19 @@ class Simulation {
     row.k_x = out.gains[0], row.k_y = out.gains[1], row.k_theta = out.gains[2];
     row.e_v = out.velocity_error[0], row.e_omega = out.velocity_error[1];
     row.status = Scalar(static_cast<unsigned>(s));
+    row.x_m = measured[0], row.y_m = measured[1], row.theta_m = measured[2];
+    row.v_m = measured[3], row.omega_m = measured[4];
+    Status sp;
+    if (sensing_ || actuated_ || plant_.params().disturbance.noisy()) {
+      PlantStepInfo<Scalar> info;
+      sp = plant_.step(state_, actuator_, out.torque, t, T, p_.substeps, &info);
+      wheel_change_ = info.wheel_angle_change;
+      row.tau_r_applied = info.applied_torque[0], row.tau_l_applied = info.applied_torque[1];
+    } else {
+      sp = plant_.step(state_, out.torque, t, T, p_.substeps);
+      row.tau_r_applied = out.torque[0], row.tau_l_applied = out.torque[1];
+    }
     log_.push_back(row);  // within the reserved capacity: no allocation
-    const Status sp = plant_.step(state_, out.torque, t, T, p_.substeps);
     ++k_;
     return s | sp;
   }
@@ -128,14 +160,23 @@ class Simulation {
     return faults_;
   }
 
-  /// The metrics of what has run so far.
+  /// The metrics of what has run so far, from the true tracking error
+  /// (the reference against the true pose; with ideal sensors the same as
+  /// the controller's error, bit for bit).
   Metrics metrics(double reach_threshold = 0.05) const noexcept {
     MetricsAccumulator<Scalar> acc(double(p_.control_period), double(p_.control_period) * double(p_.periods()),
                                    reach_threshold);
-    for (const LogRow<Scalar>& r : log_)
-      acc.add({r.t, r.e_x, r.e_y, r.e_theta, r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
+    for (const LogRow<Scalar>& r : log_) {
+      const Vec3<Scalar> e = true_error(r);
+      acc.add({r.t, e[0], e[1], e[2], r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
                has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
+    }
     return acc.result();
+  }
+
+  /// e_p of the reference against the true pose of a log row.
+  static Vec3<Scalar> true_error(const LogRow<Scalar>& r) noexcept {
+    return tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));
   }
 
   const std::vector<LogRow<Scalar>>& log() const noexcept { return log_; }
@@ -148,8 +189,12 @@ class Simulation {
   const Plant<Scalar>& plant_;
   Controller<Scalar>& ctrl_;
   SimulationParams<Scalar> p_;
+  SensorModel<Scalar> sensors_;
+  bool sensing_, actuated_;
   std::vector<LogRow<Scalar>> log_;
   PlantState<Scalar> state_;
+  ActuatorState<Scalar> actuator_;
+  Vec2<Scalar> wheel_change_ = Vec2<Scalar>::Zero();  ///< the true wheel angle change over the last period
   long k_ = 0, faults_ = 0;
 };
 

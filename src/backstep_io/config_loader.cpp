@@ -285,6 +285,8 @@ const Check kPositive{[](double v) { return std::isfinite(v) && v > 0; }, "> 0"}
 const Check kNonNegative{[](double v) { return std::isfinite(v) && v >= 0; }, ">= 0"};
 const Check kPositiveOrInf{[](double v) { return v > 0; }, "> 0 or .inf (no limit)"};  // NaN fails
 const Check kSubsteps{[](double v) { return v >= 1 && v <= 10000; }, "in [1, 10000]"};
+const Check kUnitInterval{[](double v) { return v >= 0 && v <= 1; }, "in [0, 1]"};
+const Check kNotNan{[](double v) { return !std::isnan(v); }, "a number or .inf (not .nan)"};
 const Check kDirection{[](double v) { return v == 1 || v == -1; }, "+1 (counter-clockwise) or -1 (clockwise)"};
 
 std::string unit_suffix(const std::string& unit) { return unit.empty() ? "" : " [" + unit + "]"; }
@@ -545,6 +547,14 @@ const std::vector<RobotKey>& robot_keys() {
        RobotKey::none},
       {"com_offset", &RobotParams<double>::com_offset, "m", &kFinite,
        "d, centre of mass ahead of the axle midpoint", RobotKey::none},
+      {"com_height", &RobotParams<double>::com_height, "m", &kFinite,
+       "h, chassis centre of mass above the wheel axle (> -wheel_radius; tipping limits, physics engine)",
+       RobotKey::none},
+      {"caster_offset", &RobotParams<double>::caster_offset, "m", &kFinite,
+       "c, caster contact ahead (+) or behind (-) the axle midpoint (non-zero; tipping limits, physics engine)",
+       RobotKey::none},
+      {"friction_coefficient", &RobotParams<double>::friction_coefficient, "", &kPositive,
+       "mu, wheel-floor friction coefficient (traction limit, physics engine)", RobotKey::none},
   };
   return k;
 }
@@ -679,6 +689,51 @@ std::vector<Key> build_key_table() {
              [](State& s) -> double& { return s.cfg.plant.disturbance.frequency; }),
       wheel_pair("plant.disturbance.phase", "rad", kFinite, "disturbance phase per wheel",
                  [](State& s) -> Vec2<double>& { return s.cfg.plant.disturbance.phase; }),
+      wheel_pair("plant.disturbance.noise", "N m", kNonNegative,
+                 "sigma of Gaussian torque noise per wheel, a new sample each control period (held over it)",
+                 [](State& s) -> Vec2<double>& { return s.cfg.plant.disturbance.noise; }),
+      integer("plant.disturbance.noise_seed", "", kNonNegative, "seed of the torque noise",
+              [](State& s) -> std::uint64_t& { return s.cfg.plant.disturbance.noise_seed; }),
+      number("plant.disturbance.step_time", "s", kFinite, "start of a torque step (a push)",
+             [](State& s) -> double& { return s.cfg.plant.disturbance.step_time; }),
+      number("plant.disturbance.step_duration", "s", kNonNegative, "length of the torque step; 0 = none",
+             [](State& s) -> double& { return s.cfg.plant.disturbance.step_duration; }),
+      wheel_pair("plant.disturbance.step_torque", "N m", kFinite, "torque of the step per wheel",
+                 [](State& s) -> Vec2<double>& { return s.cfg.plant.disturbance.step_torque; }),
+      number("plant.actuator.time_constant", "s", kNonNegative,
+             "first-order lag from commanded to applied torque (a current loop); 0 = none",
+             [](State& s) -> double& { return s.cfg.plant.actuator.time_constant; }),
+      number("plant.actuator.stall_torque", "N m", kPositiveOrInf,
+             "DC motor torque at zero speed: |tau| <= stall_torque (1 - |wheel speed| / no_load_speed) when driving",
+             [](State& s) -> double& { return s.cfg.plant.actuator.stall_torque; }),
+      number("plant.actuator.no_load_speed", "rad/s", kPositiveOrInf,
+             "wheel speed at which the motor's driving torque falls to zero (back-EMF = supply)",
+             [](State& s) -> double& { return s.cfg.plant.actuator.no_load_speed; }),
+
+      // What the controller sees (sensors.hpp); all off by default.
+      choice("sensors.feedback", {"truth", "odometry"},
+             "the pose the controller gets: the true one, or dead reckoning from the wheel encoders",
+             [](State& s, const std::string& v) {
+               s.cfg.sensors.feedback = v == "odometry" ? Feedback::odometry : Feedback::truth;
+             },
+             "truth"),
+      integer("sensors.encoder_ticks_per_rev", "", kNonNegative,
+              "encoder resolution: wheel angles quantised, velocity from tick differences; 0 = exact",
+              [](State& s) -> int& { return s.cfg.sensors.encoder_ticks_per_rev; }),
+      fixed_list<3>("sensors.pose_noise", {"m", "m", "rad"}, kNonNegative, "Gaussian noise [sigma_x, sigma_y, sigma_theta]",
+                    [](State& s) -> Vec3<double>& { return s.cfg.sensors.pose_noise; }),
+      fixed_list<2>("sensors.velocity_noise", {"m/s", "rad/s"}, kNonNegative, "Gaussian noise [sigma_v, sigma_omega]",
+                    [](State& s) -> Vec2<double>& { return s.cfg.sensors.velocity_noise; }),
+      number("sensors.delay", "s", kNonNegative,
+             "the controller gets at t the measurement of t - delay (a whole number of control periods)",
+             [](State& s) -> double& { return s.cfg.sensors.delay; }),
+      number("sensors.dropout", "", kUnitInterval, "probability per period that a measurement is lost (NaN)",
+             [](State& s) -> double& { return s.cfg.sensors.dropout; }),
+      fixed_list<2>("sensors.blackout", {"s", "s"}, kNotNan,
+                    "[t_start, t_end): every measurement in it is lost; [.inf, .inf] = none",
+                    [](State& s) -> Vec2<double>& { return s.cfg.sensors.blackout; }),
+      integer("sensors.seed", "", kNonNegative, "seed of the sensor noise and the dropouts",
+              [](State& s) -> std::uint64_t& { return s.cfg.sensors.seed; }),
 
       choice("controller.type", controller_types(), "the controller (the CLI's --controller overrides it)",
              [](State& s, const std::string& v) { s.cfg.controller.type = v; }, ControllerConfig{}.type),
@@ -696,6 +751,14 @@ std::vector<Key> build_key_table() {
              [](State& s) -> double& { return s.cfg.controller.backstepping.limits.accel_max; }),
       number("controller.limits.alpha_max", "rad/s^2", kPositiveOrInf, "|domega_c/dt| limit",
              [](State& s) -> double& { return s.cfg.controller.backstepping.limits.alpha_max; }),
+      number("controller.latency_compensation.delay", "s", kNonNegative,
+             "predict the measured pose this far forward from the controller's own commands (set it to "
+             "sensors.delay); 0 = off",
+             [](State& s) -> double& { return s.cfg.controller.latency_compensation.delay; }),
+      boolean("controller.limits.physical",
+              "clip the summed wheel torque and dv_c/dt to what keeps the caster and wheels on the floor and the "
+              "wheels from slipping (robot.com_height, caster_offset, friction_coefficient)",
+              [](State& s) -> bool& { return s.cfg.controller.backstepping.physical.enabled; }),
       wheel_pair("controller.wheel_pd.kp", "N m s/rad", kPositive, "K_P of the wheel-speed loop",
                  [](State& s) -> Vec2<double>& { return s.cfg.controller.backstepping.wheel_pd.kp; }),
       wheel_pair("controller.wheel_pd.kd", "N m s^2/rad", kNonNegative, "K_D of the wheel-speed loop",
@@ -759,6 +822,10 @@ std::vector<Key> build_key_table() {
              [](State& s) -> double& { return s.cfg.controller.adaptive.gradient_scale; }),
       number("controller.adaptive.leakage", "1/s", kNonNegative, "sigma: pull towards the initial gains; 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.leakage; }),
+      fixed_list<2>("controller.adaptive.dead_zone", {"m", "rad"}, kNonNegative,
+                    "[delta_pos, delta_theta]: no adaptation while the error is within about the noise; "
+                    "scale max(0, 1 - 1/rho), rho = |(e_pos/delta_pos, e_theta/delta_theta)|; 0 = off",
+                    [](State& s) -> Vec2<double>& { return s.cfg.controller.adaptive.dead_zone; }),
       number("controller.adaptive.min_damping", "", kNonNegative,
              "zeta_min: keep k_theta >= 2 zeta_min sqrt(k_y) (lateral mode damped); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.min_damping; }),

@@ -15,7 +15,8 @@ import backstep
 
 EXPECTED_COLUMNS = (
     "t", "x", "y", "theta", "x_r", "y_r", "theta_r", "v_r", "omega_r", "e_x", "e_y", "e_theta",
-    "v", "omega", "v_c", "omega_c", "tau_r", "tau_l", "k_x", "k_y", "k_theta", "e_v", "e_omega", "status")
+    "v", "omega", "v_c", "omega_c", "tau_r", "tau_l", "k_x", "k_y", "k_theta", "e_v", "e_omega", "status",
+    "x_m", "y_m", "theta_m", "v_m", "omega_m", "tau_r_applied", "tau_l_applied")
 
 METRIC_KEYS = {
     "position_iae_m_s", "position_ise_m2_s", "position_rms_m", "position_max_m", "position_steady_state_rms_m",
@@ -60,7 +61,7 @@ def test_columns_shapes_dtypes_units(scenarios):
     for name in EXPECTED_COLUMNS:
         col = r.log[name]
         assert col.shape == (rows,) and col.dtype == np.float64, name
-    assert r.log.array.shape == (rows, 24)
+    assert r.log.array.shape == (rows, len(EXPECTED_COLUMNS))
     assert dict(r.units) == dict(zip(EXPECTED_COLUMNS, backstep.log_column_units))
     assert r.units["x"] == "m" and r.units["omega"] == "rad/s" and r.units["tau_r"] == "N m"
     assert np.allclose(np.diff(r.log["t"]), r.config.control_period)
@@ -87,7 +88,7 @@ def test_columns_are_views_of_one_buffer(scenarios):
     assert not isinstance(whole.base, np.ndarray)  # the C++ run owns the memory
     assert np.shares_memory(x, whole) and np.shares_memory(y, whole)
     assert np.may_share_memory(x, y)
-    assert x.strides == (24 * 8,)
+    assert x.strides == (len(EXPECTED_COLUMNS) * 8,)
     assert x.__array_interface__["data"][0] - r.log["t"].__array_interface__["data"][0] == 8
     assert not x.flags.writeable and not whole.flags.writeable
     with pytest.raises(ValueError):
@@ -134,7 +135,7 @@ def test_run_object_steps_and_writes(scenarios, tmp_path):
     assert run.rows == 0 and not run.done and run.periods == 50
     status = run.step()
     assert isinstance(status, backstep.Status) and run.rows == 1
-    assert run.run() == 0 and run.done and run.log.shape == (50, 24)
+    assert run.run() == 0 and run.done and run.log.shape == (50, len(EXPECTED_COLUMNS))
     run.write_log_csv(tmp_path / "log.csv")
     assert (tmp_path / "log.csv").read_text().splitlines()[0] == ",".join(EXPECTED_COLUMNS)
     assert backstep.Status(int(run.log[0, 23])) == status

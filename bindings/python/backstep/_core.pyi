@@ -9,7 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'Plant', 'PlantParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -20,6 +20,7 @@ class Status(enum.IntFlag):
     gains_clipped: typing.ClassVar[Status]
     ok: typing.ClassVar[Status]
     torque_saturated: typing.ClassVar[Status]
+    traction_limited: typing.ClassVar[Status]
     @classmethod
     def __new__(cls, value):
         ...
@@ -100,6 +101,14 @@ class RobotParams:
         I = I_c + m_c d^2 + 2 m_w L^2 + 2 I_m [kg m^2], about A
         """
     @property
+    def caster_offset(self) -> float:
+        """
+        c [m], caster contact ahead (+) or behind (-) the axle
+        """
+    @caster_offset.setter
+    def caster_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def chassis_inertia(self) -> float:
         """
         I_c [kg m^2], yaw, about the chassis CoM
@@ -116,12 +125,28 @@ class RobotParams:
     def chassis_mass(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def com_height(self) -> float:
+        """
+        h [m], chassis centre of mass above the wheel axle
+        """
+    @com_height.setter
+    def com_height(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def com_offset(self) -> float:
         """
         d [m], centre of mass ahead of the axle midpoint A
         """
     @com_offset.setter
     def com_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def friction_coefficient(self) -> float:
+        """
+        mu [-], wheel-floor friction coefficient
+        """
+    @friction_coefficient.setter
+    def friction_coefficient(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def half_track(self) -> float:
@@ -223,7 +248,11 @@ class TorqueDisturbance:
         ...
     def at(self, t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
-        The disturbance torque [tau_R, tau_L] at time t [N m].
+        Bias, sinusoid and step [tau_R, tau_L] at time t [N m] (the noise is per period: noise_at).
+        """
+    def noise_at(self, period: typing.SupportsInt | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        The torque noise held over control period k [N m].
         """
     def validate(self) -> None:
         ...
@@ -252,6 +281,22 @@ class TorqueDisturbance:
     def frequency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        sigma [N m] of Gaussian torque noise per wheel, a sample per control period
+        """
+    @noise.setter
+    def noise(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def noise_seed(self) -> int:
+        """
+        seed of the torque noise
+        """
+    @noise_seed.setter
+    def noise_seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def phase(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
         [rad]
@@ -259,14 +304,77 @@ class TorqueDisturbance:
     @phase.setter
     def phase(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
         ...
+    @property
+    def step_duration(self) -> float:
+        """
+        [s] length of the torque step (0: none)
+        """
+    @step_duration.setter
+    def step_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def step_time(self) -> float:
+        """
+        [s] start of the torque step
+        """
+    @step_time.setter
+    def step_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def step_torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        [N m] torque of the step per wheel
+        """
+    @step_torque.setter
+    def step_torque(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+class ActuatorParams:
+    """
+    The motors between commanded and applied torque: a first-order lag and a DC motor's torque-speed limit (both off by default).
+    """
+    def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0, stall_torque: typing.SupportsFloat | typing.SupportsIndex = ..., no_load_speed: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
+        ...
+    def active(self) -> bool:
+        ...
+    def limit(self, torque: typing.SupportsFloat | typing.SupportsIndex, wheel_speed: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The torque a motor turning at wheel_speed delivers when asked for torque [N m].
+        """
+    def validate(self) -> None:
+        ...
+    @property
+    def no_load_speed(self) -> float:
+        """
+        wheel speed [rad/s] at which the driving torque is 0
+        """
+    @no_load_speed.setter
+    def no_load_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def stall_torque(self) -> float:
+        """
+        tau_stall [N m] (inf: no limit)
+        """
+    @stall_torque.setter
+    def stall_torque(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def time_constant(self) -> float:
+        """
+        T_a [s] of the lag (0: none)
+        """
+    @time_constant.setter
+    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class PlantParams:
     """
     Everything that defines the simulated robot.
     """
+    actuator: ActuatorParams
     disturbance: TorqueDisturbance
     friction: WheelFriction
     robot: RobotParams
-    def __init__(self, robot: RobotParams = ..., friction: WheelFriction = ..., disturbance: TorqueDisturbance = ...) -> None:
+    def __init__(self, robot: RobotParams = ..., friction: WheelFriction = ..., disturbance: TorqueDisturbance = ..., actuator: ActuatorParams = ...) -> None:
         ...
     def validate(self) -> None:
         ...
@@ -283,6 +391,10 @@ class Plant:
     def step(self, state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[5, 1]"], motor_torque: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], t: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, substeps: typing.SupportsInt | typing.SupportsIndex = 10) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[5, 1]"], Status]:
         """
         Advance over [t, t + dt] with the torque held: returns (new_state, Status). On a fault the state is returned unchanged.
+        """
+    def step_actuated(self, state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[5, 1]"], lagged_torque: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], t: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, substeps: typing.SupportsInt | typing.SupportsIndex = 10) -> dict:
+        """
+        One period with the motors' lag state carried (ActuatorParams) and the torque noise of period round(t / dt): a dict of state, lagged_torque (at t + dt), applied_torque (at t), wheel_angle_change [rad] and status.
         """
     @property
     def dynamics(self) -> ReducedDynamics:
@@ -641,6 +753,14 @@ class GainTunerParams:
     def cost_weights(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
+    def dead_zone(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        [delta_pos m, delta_theta rad] of the dead zone against noise (0: off)
+        """
+    @dead_zone.setter
+    def dead_zone(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
     def gradient_scale(self) -> float:
         ...
     @gradient_scale.setter
@@ -706,6 +826,53 @@ class GainTuner:
     @property
     def params(self) -> GainTunerParams:
         ...
+class PhysicalLimits:
+    """
+    controller.limits.physical: clip the summed torque and dv_c/dt to the traction and tipping limits of `robot` (its com_height, caster_offset, friction_coefficient).
+    """
+    enabled: bool
+    def __init__(self, enabled: bool = False, robot: RobotParams = ...) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def robot(self) -> RobotParams:
+        """
+        the nominal robot the limits are computed for
+        """
+    @robot.setter
+    def robot(self, arg0: RobotParams) -> None:
+        ...
+class TorqueSumRange:
+    """
+    An interval [lo, hi] of tau_R + tau_L [N m].
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def hi(self) -> float:
+        ...
+    @property
+    def lo(self) -> float:
+        ...
+class TractionLimits:
+    """
+    The summed wheel torque that keeps the caster and the wheels on the floor and the wheels from slipping (traction_limits.hpp). Raises ValueError for a robot that cannot stand on its supports.
+    """
+    def __init__(self, robot: RobotParams) -> None:
+        ...
+    def forces(self, torque_sum: typing.SupportsFloat | typing.SupportsIndex, omega: typing.SupportsFloat | typing.SupportsIndex, v_dot: typing.SupportsFloat | typing.SupportsIndex) -> dict:
+        """
+        Support forces [N] (caster_normal, wheel_normal, traction) for the summed torque, omega and dv/dt.
+        """
+    def forward_acceleration(self, torque_sum: typing.SupportsFloat | typing.SupportsIndex, omega: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> float:
+        """
+        dv/dt of the nominal dynamics for the summed torque at omega.
+        """
+    def range(self, omega: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> TorqueSumRange:
+        """
+        The admissible tau_R + tau_L at turn rate omega.
+        """
 class BacksteppingParams:
     """
     Gains, limits, wheel PD and nominal geometry of a back-stepping controller.
@@ -714,9 +881,17 @@ class BacksteppingParams:
     geometry: WheelGeometry
     limits: VelocityLimits
     wheel_pd: WheelPdParams
-    def __init__(self, gains: KanayamaGains = ..., limits: VelocityLimits = ..., wheel_pd: WheelPdParams = ..., geometry: WheelGeometry = ...) -> None:
+    def __init__(self, gains: KanayamaGains = ..., limits: VelocityLimits = ..., wheel_pd: WheelPdParams = ..., geometry: WheelGeometry = ..., physical: PhysicalLimits = ...) -> None:
         ...
     def validate(self) -> None:
+        ...
+    @property
+    def physical(self) -> PhysicalLimits:
+        """
+        PhysicalLimits: the traction and tipping limits, when enabled
+        """
+    @physical.setter
+    def physical(self, arg0: PhysicalLimits) -> None:
         ...
 class ControlOutput:
     """
@@ -1229,6 +1404,14 @@ class ControllerConfig:
     def excitation(self, arg0: ExcitationParams) -> None:
         ...
     @property
+    def latency_compensation(self) -> LatencyCompensation:
+        """
+        LatencyCompensation of any controller type
+        """
+    @latency_compensation.setter
+    def latency_compensation(self, arg0: LatencyCompensation) -> None:
+        ...
+    @property
     def nn_computed_torque(self) -> NnComputedTorqueLoop:
         """
         network, tuning law and K_w of nn-computed-torque
@@ -1491,6 +1674,132 @@ class ExcitationParams:
     @turn_amplitude.setter
     def turn_amplitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class LatencyCompensation:
+    """
+    Predict the measured pose forward over `delay` from the controller's own commands (controller.latency_compensation).
+    """
+    def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def delay(self) -> float:
+        """
+        [s]; 0 = off
+        """
+    @delay.setter
+    def delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Feedback(enum.Enum):
+    """
+    Where the controller's pose comes from.
+    """
+    odometry: typing.ClassVar[Feedback]
+    truth: typing.ClassVar[Feedback]
+    @classmethod
+    def __new__(cls, value):
+        ...
+class SensorParams:
+    """
+    What the controller sees (the `sensors:` section): feedback, encoders, noise, delay, dropout, blackout. All off by default (the true state).
+    """
+    def __init__(self) -> None:
+        ...
+    def ideal(self) -> bool:
+        """
+        True when the controller sees the true state.
+        """
+    def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def blackout(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        [t_start, t_end) [s] of lost measurements; [inf, inf] = none
+        """
+    @blackout.setter
+    def blackout(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def delay(self) -> float:
+        """
+        [s], a whole number of control periods
+        """
+    @delay.setter
+    def delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dropout(self) -> float:
+        """
+        probability per period that a measurement is lost
+        """
+    @dropout.setter
+    def dropout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def encoder_ticks_per_rev(self) -> int:
+        """
+        0 = exact wheel angles
+        """
+    @encoder_ticks_per_rev.setter
+    def encoder_ticks_per_rev(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def feedback(self) -> Feedback:
+        """
+        Feedback.truth or Feedback.odometry
+        """
+    @feedback.setter
+    def feedback(self, arg0: Feedback) -> None:
+        ...
+    @property
+    def odometry_geometry(self) -> WheelGeometry:
+        """
+        R, L the odometry integrates with
+        """
+    @odometry_geometry.setter
+    def odometry_geometry(self, arg0: WheelGeometry) -> None:
+        ...
+    @property
+    def pose_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [sigma_x m, sigma_y m, sigma_theta rad]
+        """
+    @pose_noise.setter
+    def pose_noise(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        ...
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def velocity_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        [sigma_v m/s, sigma_omega rad/s]
+        """
+    @velocity_noise.setter
+    def velocity_noise(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+class SensorModel:
+    """
+    The measurement chain of a SensorParams, one period at a time.
+    """
+    def __init__(self, params: SensorParams, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    def measure(self, period: typing.SupportsInt | typing.SupportsIndex, truth: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[5, 1]"], wheel_angle_change: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[5, 1]"]:
+        """
+        What the controller gets at period k from the true state and the wheel angle change of the period that just ended (NaN when lost).
+        """
+    def reset(self, truth: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[5, 1]"]) -> None:
+        """
+        Start over at the true state at t = 0.
+        """
+    @property
+    def odometry(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        The dead-reckoned pose.
+        """
 class ScenarioConfig:
     """
     A whole scenario, as a YAML file describes it. Fields are editable; build one with load_scenario(path), paper_scenario(name) or ScenarioConfig().
@@ -1561,6 +1870,14 @@ class ScenarioConfig:
     def robot(self, arg0: RobotParams) -> None:
         ...
     @property
+    def sensors(self) -> SensorParams:
+        """
+        what the controller sees (SensorParams)
+        """
+    @sensors.setter
+    def sensors(self, arg0: SensorParams) -> None:
+        ...
+    @property
     def substeps(self) -> int:
         """
         RK4 steps of the plant per control period
@@ -1600,7 +1917,7 @@ class KeyInfo:
         ...
 class ScenarioRun:
     """
-    A scenario built for one controller, in double: run() it (the GIL is released), then read its log (a read-only N x 24 view of the run's own buffer) and metrics.
+    A scenario built for one controller, in double: run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own buffer) and metrics.
     """
     def __init__(self, config: ScenarioConfig, controller: str = '') -> None:
         """
@@ -1649,7 +1966,7 @@ class ScenarioRun:
     @property
     def log(self) -> numpy.ndarray:
         """
-        The log so far: a read-only (rows x 24) array viewing the run's buffer, columns log_column_names.
+        The log so far: a read-only (rows x 31) array viewing the run's buffer, columns log_column_names.
         """
     @property
     def periods(self) -> int:
@@ -1670,7 +1987,7 @@ class ScenarioRun:
         """
 class ScenarioRunFloat:
     """
-    A scenario built for one controller, in float: run() it (the GIL is released), then read its log (a read-only N x 24 view of the run's own buffer) and metrics.
+    A scenario built for one controller, in float: run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own buffer) and metrics.
     """
     def __init__(self, config: ScenarioConfig, controller: str = '') -> None:
         """
@@ -1719,7 +2036,7 @@ class ScenarioRunFloat:
     @property
     def log(self) -> numpy.ndarray:
         """
-        The log so far: a read-only (rows x 24) array viewing the run's buffer, columns log_column_names.
+        The log so far: a read-only (rows x 31) array viewing the run's buffer, columns log_column_names.
         """
     @property
     def periods(self) -> int:
@@ -1867,6 +2184,6 @@ def wrap_angle(angle: typing.SupportsFloat | typing.SupportsIndex) -> float:
     Wrap an angle to (-pi, pi].
     """
 __version__: str = '0.1.0'
-log_column_names: tuple = ('t', 'x', 'y', 'theta', 'x_r', 'y_r', 'theta_r', 'v_r', 'omega_r', 'e_x', 'e_y', 'e_theta', 'v', 'omega', 'v_c', 'omega_c', 'tau_r', 'tau_l', 'k_x', 'k_y', 'k_theta', 'e_v', 'e_omega', 'status')
-log_column_units: tuple = ('s', 'm', 'm', 'rad', 'm', 'm', 'rad', 'm/s', 'rad/s', 'm', 'm', 'rad', 'm/s', 'rad/s', 'm/s', 'rad/s', 'N m', 'N m', '1/s', '1/m^2', '1/m', 'm/s', 'rad/s', 'bits')
-log_columns: int = 24
+log_column_names: tuple = ('t', 'x', 'y', 'theta', 'x_r', 'y_r', 'theta_r', 'v_r', 'omega_r', 'e_x', 'e_y', 'e_theta', 'v', 'omega', 'v_c', 'omega_c', 'tau_r', 'tau_l', 'k_x', 'k_y', 'k_theta', 'e_v', 'e_omega', 'status', 'x_m', 'y_m', 'theta_m', 'v_m', 'omega_m', 'tau_r_applied', 'tau_l_applied')
+log_column_units: tuple = ('s', 'm', 'm', 'rad', 'm', 'm', 'rad', 'm/s', 'rad/s', 'm', 'm', 'rad', 'm/s', 'rad/s', 'm/s', 'rad/s', 'N m', 'N m', '1/s', '1/m^2', '1/m', 'm/s', 'rad/s', 'bits', 'm', 'm', 'rad', 'm/s', 'rad/s', 'N m', 'N m')
+log_columns: int = 31

@@ -156,7 +156,8 @@ def scenario_settings(cfg: _core.ScenarioConfig) -> Dict[str, Any]:
     b = cfg.controller.backstepping
     robot = cfg.robot
     robot_fields = ["chassis_mass", "chassis_inertia", "wheel_mass", "wheel_spin_inertia", "wheel_diameter_inertia",
-                    "wheel_radius", "half_track", "com_offset"]
+                    "wheel_radius", "half_track", "com_offset", "com_height", "caster_offset",
+                    "friction_coefficient"]
     s: Dict[str, Any] = {
         "name": cfg.name,
         "duration_s": cfg.duration,

@@ -55,7 +55,7 @@ class Log(Mapping):
     """The log of a run: column name -> 1-D numpy array (read-only views into one buffer).
 
     ``log["x"]``, ``log["tau_r"]``, ...; the names are ``backstep.log_column_names``
-    in order, ``log.array`` is the whole (rows x 24) array, ``log.units`` the SI units.
+    in order, ``log.array`` is the whole (rows x 31) array, ``log.units`` the SI units.
     """
 
     __slots__ = ("_array", "_columns")
@@ -78,7 +78,7 @@ class Log(Mapping):
 
     @property
     def array(self) -> np.ndarray:
-        """All columns as one read-only (rows x 24) array (a view of the run's buffer)."""
+        """All columns as one read-only (rows x 31) array (a view of the run's buffer)."""
         return self._array
 
     @property
