@@ -4,6 +4,7 @@
 #   make python        create .venv if missing and (re)install the package into it
 #   make python-test   pytest, warnings as errors (part of `make test`)
 #   make report        python -m backstep compare config/paper.yaml --out out/paper
+#   make imperfections python -m backstep imperfections --out out/imperfections
 #   make python-stubs  regenerate bindings/python/backstep/_core.pyi after changing the bindings
 #
 # The package is built by scikit-build-core in build-python/ (kept between
@@ -24,7 +25,7 @@ PY_SOURCES := pyproject.toml CMakeLists.txt \
 REPORT_CONFIG ?= config/paper.yaml
 REPORT_OUT ?= out/paper
 
-.PHONY: python python-test python-stubs report
+.PHONY: python python-test python-stubs report imperfections
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -56,6 +57,10 @@ python-stubs: python
 
 report: python
 	$(PY) -m backstep compare $(REPORT_CONFIG) --out $(REPORT_OUT)
+
+# What each imperfection of a real robot's loop costs (sensors, delay, motors).
+imperfections: python
+	$(PY) -m backstep imperfections --out out/imperfections
 
 test: python-test
 demo: python

@@ -15,7 +15,7 @@ template <class T>
 class Sensors : public ::testing::Test {};
 TYPED_TEST_SUITE(Sensors, test::Scalars);
 
-constexpr double kT = 0.01;
+constexpr double kSamplePeriod = 0.01;
 
 template <class S>
 PlantState<S> state(double k) {
@@ -28,7 +28,7 @@ TYPED_TEST(Sensors, IdealByDefaultGivesTheTruth) {
   using S = TypeParam;
   SensorParams<S> p;
   EXPECT_TRUE(p.ideal());
-  SensorModel<S> m(p, S(kT));
+  SensorModel<S> m(p, S(kSamplePeriod));
   m.reset(state<S>(0));
   for (int k = 0; k < 50; ++k) EXPECT_EQ(m.measure(k, state<S>(k), Vec2<S>(S(0.01), S(0.02))), state<S>(k));
 }
@@ -37,14 +37,14 @@ TYPED_TEST(Sensors, DelayIsAWholeNumberOfPeriodsExactly) {
   using S = TypeParam;
   SensorParams<S> p;
   p.delay = S(0.05);  // 5 periods
-  SensorModel<S> m(p, S(kT));
+  SensorModel<S> m(p, S(kSamplePeriod));
   m.reset(state<S>(0));
   for (int k = 0; k < 40; ++k) {
     const PlantState<S> got = m.measure(k, state<S>(k), Vec2<S>::Zero());
     EXPECT_EQ(got, state<S>(std::max(0, k - 5))) << k;  // before t = delay: the first measurement
   }
   p.delay = S(0.025);
-  EXPECT_STREQ(p.validate(S(kT)).key, "sensors.delay");
+  EXPECT_STREQ(p.validate(S(kSamplePeriod)).key, "sensors.delay");
 }
 
 TYPED_TEST(Sensors, DropoutAndBlackoutLoseMeasurements) {
@@ -53,12 +53,12 @@ TYPED_TEST(Sensors, DropoutAndBlackoutLoseMeasurements) {
   p.dropout = S(0.05);
   p.blackout = Vec2<S>(S(1.0), S(1.5));
   p.seed = 3;
-  SensorModel<S> m(p, S(kT));
+  SensorModel<S> m(p, S(kSamplePeriod));
   m.reset(state<S>(0));
   int lost = 0, lost_outside = 0, outside = 0;
   for (int k = 0; k < 20000; ++k) {
     const bool missing = !all_finite(m.measure(k, state<S>(k), Vec2<S>::Zero()));
-    const double t = k * kT;
+    const double t = k * kSamplePeriod;
     if (t >= 1.0 && t < 1.5) {
       EXPECT_TRUE(missing) << "inside the blackout at t = " << t;
     } else {
@@ -71,10 +71,10 @@ TYPED_TEST(Sensors, DropoutAndBlackoutLoseMeasurements) {
   const double rate = double(lost_outside) / outside;
   EXPECT_NEAR(rate, 0.05, 4 * std::sqrt(0.05 * 0.95 / outside));
   // Reproducible: the same seed loses the same periods, another seed others.
-  SensorModel<S> again(p, S(kT)), other(p, S(kT));
+  SensorModel<S> again(p, S(kSamplePeriod)), other(p, S(kSamplePeriod));
   SensorParams<S> q = p;
   q.seed = 4;
-  SensorModel<S> different(q, S(kT));
+  SensorModel<S> different(q, S(kSamplePeriod));
   again.reset(state<S>(0));
   different.reset(state<S>(0));
   m.reset(state<S>(0));
@@ -94,7 +94,7 @@ TYPED_TEST(Sensors, EncodersQuantiseWithoutDrift) {
   SensorParams<S> p;
   p.feedback = Feedback::odometry;
   p.encoder_ticks_per_rev = 1024;
-  SensorModel<S> m(p, S(kT));
+  SensorModel<S> m(p, S(kSamplePeriod));
   PlantState<S> x = PlantState<S>::Zero();
   m.reset(x);
   const double tick = 2 * EIGEN_PI / 1024;
@@ -104,7 +104,7 @@ TYPED_TEST(Sensors, EncodersQuantiseWithoutDrift) {
   for (int k = 1; k <= 3000; ++k) {
     const PlantState<S> y = m.measure(k, x, change);
     // The measured velocity is the tick difference over the period.
-    const Vec2<S> wheel = body_to_wheel(g, Vec2<S>(y.template tail<2>())) * S(kT);
+    const Vec2<S> wheel = body_to_wheel(g, Vec2<S>(y.template tail<2>())) * S(kSamplePeriod);
     const double ticks = double(wheel[0]) / tick;
     const double tol = std::is_same<S, float>::value ? 2e-2 : 1e-6;
     EXPECT_NEAR(ticks, std::round(ticks), tol) << k;
@@ -118,15 +118,15 @@ TYPED_TEST(Sensors, OdometryFollowsAConstantArcExactly) {
   using S = TypeParam;
   SensorParams<S> p;
   p.feedback = Feedback::odometry;
-  SensorModel<S> m(p, S(kT));
+  SensorModel<S> m(p, S(kSamplePeriod));
   const WheelGeometry<S> g = p.odometry_geometry;
   const Vec2<S> nu(S(0.5), S(0.3));
   PlantState<S> x;
   x << S(1), S(2), S(0.4), nu[0], nu[1];
   m.reset(x);
-  const Vec2<S> change = body_to_wheel(g, nu) * S(kT);
+  const Vec2<S> change = body_to_wheel(g, nu) * S(kSamplePeriod);
   for (int k = 1; k <= 1000; ++k) {
-    x.template head<3>() = integrate_arc(Vec3<S>(x.template head<3>()), nu, S(kT));
+    x.template head<3>() = integrate_arc(Vec3<S>(x.template head<3>()), nu, S(kSamplePeriod));
     const PlantState<S> y = m.measure(k, x, change);
     const double tol = std::is_same<S, float>::value ? 2e-3 : 1e-9;
     EXPECT_NEAR(double(y[0]), double(x[0]), tol);
@@ -140,7 +140,7 @@ TYPED_TEST(Sensors, NoiseHasTheConfiguredSize) {
   SensorParams<S> p;
   p.pose_noise = Vec3<S>(S(0.005), S(0.002), S(0.01));
   p.velocity_noise = Vec2<S>(S(0.02), S(0.05));
-  SensorModel<S> m(p, S(kT));
+  SensorModel<S> m(p, S(kSamplePeriod));
   m.reset(state<S>(0));
   Vec5<double> sum2 = Vec5<double>::Zero(), sum = Vec5<double>::Zero();
   const int n = 20000;

@@ -244,6 +244,10 @@ void bind_wheel_pd(py::module_& m) {
 void bind_gain_tuner(py::module_& m) {
   bind_enum<GradientForm>(m, "GradientForm", false, "Which gradient the gain tuner follows.",
                           {{"paper", GradientForm::paper}, {"full", GradientForm::full}});
+  bind_enum<LimitedCommandSensitivity>(m, "LimitedCommandSensitivity", false,
+                                       "dv_c/dgains of a command a limit clipped: zero or the secant's share.",
+                                       {{"zero", LimitedCommandSensitivity::zero},
+                                        {"secant", LimitedCommandSensitivity::secant}});
   using P = GainTunerParams<S>;
   py::class_<P>(m, "GainTunerParams", "Online gradient-descent tuning of Kanayama's gains (controller.adaptive).")
       .def(py::init<>())
@@ -253,6 +257,7 @@ void bind_gain_tuner(py::module_& m) {
       .def_readwrite("k_min", &P::k_min)
       .def_readwrite("k_max", &P::k_max)
       .def_readwrite("gradient", &P::gradient)
+      .def_readwrite("limited_command", &P::limited_command, "LimitedCommandSensitivity of a clipped command")
       .def_readwrite("gradient_scale", &P::gradient_scale)
       .def_readwrite("leakage", &P::leakage, "sigma [1/s]")
       .def_readwrite("min_damping", &P::min_damping, "zeta_min")

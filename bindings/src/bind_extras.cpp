@@ -90,6 +90,7 @@ void bind_sigmoid_net(py::module_& m) {
       .def_readwrite("turn_scale", &P::turn_scale, "omega_s [rad/s]")
       .def_readwrite("online", &P::online)
       .def_readwrite("warmup_periods", &P::warmup_periods)
+      .def_readwrite("dead_zone", &P::dead_zone, "[dx m, dy m, dtheta rad] dead zone of online learning on the prediction error (0: off)")
       .def("validate", [](const P& p) { check(p.validate()); });
 }
 

@@ -109,23 +109,45 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("learning_rate", &EX::learning_rate, "offline SGD step")
       .def("validate", [](const EX& p) { check(p.validate()); });
 
+  bind_enum<LatencyPredictor>(m, "LatencyPredictor", false, "How latency compensation predicts the state.",
+                              {{"commands", LatencyPredictor::commands}, {"model", LatencyPredictor::model}});
   using LC = LatencyCompensation<S>;
   py::class_<LC>(m, "LatencyCompensation",
-                 "Predict the measured pose forward over `delay` from the controller's own commands "
+                 "Predict the measured state forward over `delay` from the controller's own output history "
                  "(controller.latency_compensation).")
-      .def(py::init([](S delay) {
-             LC l{delay};
+      .def(py::init([](S delay, LatencyPredictor predictor, S correction_time_constant, const RobotParams<S>& robot) {
+             LC l{delay, predictor, correction_time_constant, robot};
              check(l.validate());
              return l;
            }),
-           py::arg("delay") = 0.0)
+           py::arg("delay") = 0.0, py::arg_v("predictor", LatencyPredictor::model, "LatencyPredictor.model"),
+           py::arg("correction_time_constant") = LC{}.correction_time_constant,
+           py::arg_v("robot", RobotParams<S>{}, "RobotParams()"))
       .def_readwrite("delay", &LC::delay, "[s]; 0 = off")
+      .def_readwrite("predictor", &LC::predictor, "LatencyPredictor.model or .commands")
+      .def_readwrite("correction_time_constant", &LC::correction_time_constant,
+                     "[s] low-pass of the model predictor's error correction")
+      .def_readwrite("robot", &LC::robot, "the nominal robot of the model predictor (make_controller fills it)")
       .def("validate", [](const LC& p) { check(p.validate()); });
+
+  using PF = PoseFilterParams<S>;
+  py::class_<PF>(m, "PoseFilterParams",
+                 "Complementary filter of the measured pose (controller.pose_filter): dead-reckoned with the "
+                 "measured velocity, pulled to the fix with gain dt / (time_constant + dt).")
+      .def(py::init([](S time_constant) {
+             PF p{time_constant};
+             check(p.validate());
+             return p;
+           }),
+           py::arg("time_constant") = 0.0)
+      .def_readwrite("time_constant", &PF::time_constant, "tau [s]; 0 = off")
+      .def("validate", [](const PF& p) { check(p.validate()); });
 
   cc.def_readwrite("computed_torque", &CC::computed_torque, "K4 and nominal friction of computed-torque")
       .def_readwrite("nn_computed_torque", &CC::nn_computed_torque, "network, tuning law and K_w of nn-computed-torque")
       .def_readwrite("excitation", &CC::excitation, "adaptive-nn's identification run (pre-training)")
-      .def_readwrite("latency_compensation", &CC::latency_compensation, "LatencyCompensation of any controller type");
+      .def_readwrite("latency_compensation", &CC::latency_compensation, "LatencyCompensation of any controller type")
+      .def_readwrite("pose_filter", &CC::pose_filter, "PoseFilterParams of any controller type");
 }
 
 // ---------------------------------------------------------------------------

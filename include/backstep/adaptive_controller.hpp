@@ -95,11 +95,19 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
       return fail(out, sc);
     }
     source_.learn();
-    // ∂v_c/∂α of this period's command: zero where a limit clipped it.
+    // ∂v_c/∂α of this period's command: zero (or the secant's share) where a limit clipped it.
     previous_dvc_dalpha_ = command_gain_sensitivity(e, ref.v);
     const KanayamaOutput<Scalar>& k = core_.kinematic_output();
-    for (int i = 0; i < 2; ++i)
-      if (k.command[i] != k.unlimited[i]) previous_dvc_dalpha_.row(i).setZero();
+    for (int i = 0; i < 2; ++i) {
+      if (k.command[i] == k.unlimited[i]) continue;
+      Scalar share = Scalar(0);
+      if (tuner_.params().limited_command == LimitedCommandSensitivity::secant) {
+        const Scalar last = k.command[i] - k.command_rate[i] * dt;
+        const Scalar f = (k.command[i] - last) / (k.unlimited[i] - last);
+        share = std::isfinite(f) ? std::min(std::max(f, Scalar(0)), Scalar(1)) : Scalar(0);
+      }
+      previous_dvc_dalpha_.row(i) *= share;
+    }
     source_.record_command(out.command, measured, heading);
     previous_heading_ = heading;
     has_previous_ = true;

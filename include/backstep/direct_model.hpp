@@ -31,6 +31,12 @@ struct DirectModelParams {
   /// Periods before its Jacobian is used: until then the tuner holds the
   /// gains (a random network's Jacobian would steer them anywhere).
   int warmup_periods = 100;
+  /// [δx, δy, δθ] [m, m, rad] of the one-period increment: online learning
+  /// is scaled by max(0, 1 − 1/ρ), ρ = ‖(Δx_err/δx, Δy_err/δy, Δθ_err/δθ)‖,
+  /// so prediction errors the size of the measurement noise teach nothing
+  /// (an increment of noisy poses is mostly noise: √2 · 5 mm per sample
+  /// against 5 mm of travel at 0.5 m/s; about 3 √2 σ suits); 0 = off.
+  Vec3<Scalar> dead_zone = Vec3<Scalar>::Zero();
 
   ParamError validate() const noexcept {
     ParamError e = training.validate();
@@ -39,6 +45,13 @@ struct DirectModelParams {
     if (!(e = check_positive("controller.direct_model.speed_scale", speed_scale)).ok()) return e;
     if (!(e = check_positive("controller.direct_model.turn_scale", turn_scale)).ok()) return e;
     if (warmup_periods < 0) return {"controller.direct_model.warmup_periods", double(warmup_periods), ">= 0"};
+    for (int i = 0; i < 3; ++i)
+      if (!(e = check_nonnegative(i == 0   ? "controller.direct_model.dead_zone[0]"
+                                  : i == 1 ? "controller.direct_model.dead_zone[1]"
+                                           : "controller.direct_model.dead_zone[2]",
+                                  dead_zone[i]))
+               .ok())
+        return e;
     return {};
   }
 };
@@ -115,6 +128,7 @@ class DirectModel {
     Status s = net_.forward(input_);
     if (is_fault(s)) return s;
     last_error_ = (net_.output() - target_).norm();
+    physical_error_ = (net_.output() - target_).cwiseProduct(output_scale(dt));
     s = net_.template jacobian_columns<0, 2>(jacobian_);
     have_jacobian_ = !is_fault(s);
     pending_ = p_.online;
@@ -127,7 +141,15 @@ class DirectModel {
   void learn() noexcept {
     if (!pending_) return;
     pending_ = false;
-    if (!is_fault(net_.train(target_))) ++trained_;
+    Scalar rate = p_.training.learning_rate;
+    if ((p_.dead_zone.array() > Scalar(0)).any()) {
+      Scalar rho2 = Scalar(0);
+      for (int i = 0; i < 3; ++i)
+        if (p_.dead_zone[i] > Scalar(0)) rho2 += (physical_error_[i] / p_.dead_zone[i]) * (physical_error_[i] / p_.dead_zone[i]);
+      if (!(rho2 > Scalar(1))) return;  // inside the dead zone: nothing to learn
+      rate *= Scalar(1) - Scalar(1) / std::sqrt(rho2);
+    }
+    if (!is_fault(net_.train(target_, rate))) ++trained_;
   }
 
   /// G = T_e ∂Δq/∂[v_c, ω_c] in physical units; zero (no adaptation) during
@@ -164,6 +186,8 @@ class DirectModel {
 
   /// ‖ỹ − target‖ of the last observed period (normalised units).
   Scalar last_prediction_error() const noexcept { return last_error_; }
+  /// That error as an increment [Δx, Δy, Δθ] [m, m, rad] (what the dead zone sees).
+  const Vec3<Scalar>& last_increment_error() const noexcept { return physical_error_; }
   int trained_periods() const noexcept { return trained_; }
   const Net& net() const noexcept { return net_; }
   Net& net() noexcept { return net_; }
@@ -184,6 +208,7 @@ class DirectModel {
   Eigen::Matrix<Scalar, 3, 2> jacobian_ = Eigen::Matrix<Scalar, 3, 2>::Zero();
   typename Net::Output target_ = Net::Output::Zero();  ///< held by evaluate() for learn()
   Scalar last_error_ = Scalar(0);
+  Vec3<Scalar> physical_error_ = Vec3<Scalar>::Zero();  ///< that error in m, m, rad (for the dead zone)
   int trained_ = 0;
   bool has_input_ = false, have_jacobian_ = false, pretrained_ = false, pending_ = false;
 };

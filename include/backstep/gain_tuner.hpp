@@ -32,6 +32,14 @@ enum class GradientForm : std::uint8_t {
   full,   ///< plus the ∂T_e/∂θ term (MATH.md); the default
 };
 
+/// ∂v_c/∂α of a command component that a speed or rate limit clipped.
+enum class LimitedCommandSensitivity : std::uint8_t {
+  zero,    ///< 0: a clipped command does not move with the gains (the local derivative); the default
+  secant,  ///< the unlimited row times (c − c_last)/(c_unlimited − c_last) ∈ [0, 1], the share of the
+           ///< change the limit let through: noise that makes a rate limit chatter then does not starve
+           ///< the adaptation (with pose noise 5 mm it tripled the clipped periods of the circle's start)
+};
+
 template <class Scalar>
 struct GainTunerParams {
   Vec3<Scalar> cost_weights = Vec3<Scalar>(Scalar(1), Scalar(50), Scalar(1));  ///< γx, γy, γθ
@@ -58,6 +66,8 @@ struct GainTunerParams {
   /// [δ_pos, δ_θ] [m, rad]: the dead zone's size, about 3 σ of the
   /// measurement noise; 0 = off (a component that is 0 does not count).
   Vec2<Scalar> dead_zone = Vec2<Scalar>::Zero();
+  /// What a clipped command contributes to ∂v_c/∂α (adaptive_controller.hpp).
+  LimitedCommandSensitivity limited_command = LimitedCommandSensitivity::zero;
 
   ParamError validate() const noexcept {
     ParamError e;

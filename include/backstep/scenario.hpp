@@ -14,6 +14,7 @@
 #include "backstep/direct_model.hpp"
 #include "backstep/identification.hpp"
 #include "backstep/latency_compensation.hpp"
+#include "backstep/pose_filter.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
 
@@ -62,6 +63,7 @@ struct ControllerConfig {
   ComputedTorqueLoop<double> computed_torque;       ///< K₄ and nominal friction of computed-torque
   NnComputedTorqueLoop<double> nn_computed_torque;  ///< network, tuning law and K_w of nn-computed-torque
   LatencyCompensation<double> latency_compensation;  ///< predict the pose over the measurement delay (any type)
+  PoseFilterParams<double> pose_filter;              ///< complementary filter of the measured pose (any type)
 };
 
 /// The controller names the library knows, for help texts and errors.
@@ -202,6 +204,7 @@ GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   p.leakage = Scalar(a.leakage);
   p.min_damping = Scalar(a.min_damping);
   p.dead_zone = a.dead_zone.cast<Scalar>();
+  p.limited_command = a.limited_command;
   return p;
 }
 
@@ -217,6 +220,7 @@ DirectModelParams<Scalar> direct_model_params(const ScenarioConfig& s) {
   p.turn_scale = Scalar(d.turn_scale);
   p.online = d.online;
   p.warmup_periods = d.warmup_periods;
+  p.dead_zone = d.dead_zone.cast<Scalar>();
   return p;
 }
 
@@ -258,19 +262,27 @@ std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s
 }  // namespace detail
 
 /// The controller `type` names, built for this scenario (`type` overrides
-/// the scenario's own when not empty), wrapped in a
-/// LatencyCompensatedController when controller.latency_compensation.delay
-/// is set. Throws std::invalid_argument for an unknown name.
+/// the scenario's own when not empty), wrapped, when configured, in a
+/// LatencyCompensatedController (controller.latency_compensation.delay) and
+/// around that a PoseFilteredController (controller.pose_filter): the
+/// measurement is filtered, then predicted over the delay. Throws
+/// std::invalid_argument for an unknown name.
 template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, const std::string& type = "") {
   std::unique_ptr<Controller<Scalar>> c = detail::make_bare_controller<Scalar>(s, type.empty() ? s.controller.type : type);
   const LatencyCompensation<double>& lc = s.controller.latency_compensation;
-  if (!(lc.delay > 0)) return c;
-  using Compensated = LatencyCompensatedController<Scalar>;
-  if (lc.delay > 256 * s.control_period * (1 + 1e-9))
-    throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
-                      "at most 256 control periods (the command history's capacity)"});
-  return std::make_unique<Compensated>(std::move(c), LatencyCompensation<Scalar>{Scalar(lc.delay)});
+  if (lc.delay > 0) {
+    if (lc.delay > 256 * s.control_period * (1 + 1e-9))
+      throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
+                        "at most 256 control periods (the command history's capacity)"});
+    c = std::make_unique<LatencyCompensatedController<Scalar>>(
+        std::move(c), LatencyCompensation<Scalar>{Scalar(lc.delay), lc.predictor, Scalar(lc.correction_time_constant),
+                                                  detail::cast_robot<Scalar>(s.robot)});
+  }
+  if (s.controller.pose_filter.time_constant > 0)
+    c = std::make_unique<PoseFilteredController<Scalar>>(
+        std::move(c), PoseFilterParams<Scalar>{Scalar(s.controller.pose_filter.time_constant)});
+  return c;
 }
 
 namespace detail {

@@ -755,6 +755,21 @@ std::vector<Key> build_key_table() {
              "predict the measured pose this far forward from the controller's own commands (set it to "
              "sensors.delay); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.latency_compensation.delay; }),
+      choice("controller.latency_compensation.predictor", {"model", "commands"},
+             "model: velocity through the nominal dynamics from the torques output, pose along its arcs; "
+             "commands: pose along the commands' arcs, velocity as measured",
+             [](State& s, const std::string& v) {
+               s.cfg.controller.latency_compensation.predictor =
+                   v == "commands" ? LatencyPredictor::commands : LatencyPredictor::model;
+             },
+             "model"),
+      number("controller.latency_compensation.correction_time_constant", "s", kNonNegative,
+             "low-pass time constant of the model predictor's error correction (0 = unfiltered)",
+             [](State& s) -> double& { return s.cfg.controller.latency_compensation.correction_time_constant; }),
+      number("controller.pose_filter.time_constant", "s", kNonNegative,
+             "complementary filter of the measured pose: dead-reckoned with the measured velocity, pulled to the "
+             "fix with gain dt/(tau + dt) (averages pose noise without lag); 0 = off",
+             [](State& s) -> double& { return s.cfg.controller.pose_filter.time_constant; }),
       boolean("controller.limits.physical",
               "clip the summed wheel torque and dv_c/dt to what keeps the caster and wheels on the floor and the "
               "wheels from slipping (robot.com_height, caster_offset, friction_coefficient)",
@@ -826,6 +841,14 @@ std::vector<Key> build_key_table() {
                     "[delta_pos, delta_theta]: no adaptation while the error is within about the noise; "
                     "scale max(0, 1 - 1/rho), rho = |(e_pos/delta_pos, e_theta/delta_theta)|; 0 = off",
                     [](State& s) -> Vec2<double>& { return s.cfg.controller.adaptive.dead_zone; }),
+      choice("controller.adaptive.limited_command", {"zero", "secant"},
+             "dv_c/dgains of a clipped command: zero (the local derivative) or the secant's share of the change "
+             "the limit let through (robust to noise that makes a rate limit chatter)",
+             [](State& s, const std::string& v) {
+               s.cfg.controller.adaptive.limited_command =
+                   v == "secant" ? LimitedCommandSensitivity::secant : LimitedCommandSensitivity::zero;
+             },
+             "zero"),
       number("controller.adaptive.min_damping", "", kNonNegative,
              "zeta_min: keep k_theta >= 2 zeta_min sqrt(k_y) (lateral mode damped); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.min_damping; }),
@@ -852,6 +875,10 @@ std::vector<Key> build_key_table() {
       integer("controller.direct_model.warmup_periods", "", kNonNegative,
               "periods of online training before its Jacobian is used (not after pre-training)",
               [](State& s) -> int& { return s.cfg.controller.direct_model.warmup_periods; }),
+      fixed_list<3>("controller.direct_model.dead_zone", {"m", "m", "rad"}, kNonNegative,
+                    "[dx, dy, dtheta] of the one-period increment: online learning scaled by max(0, 1 - 1/rho), "
+                    "rho = |prediction error / dead_zone|, so errors the size of the noise teach nothing; 0 = off",
+                    [](State& s) -> Vec3<double>& { return s.cfg.controller.direct_model.dead_zone; }),
       custom("controller.direct_model.weights", "path", "", "a weights file of `backstep identify`",
              "start weights (SigmoidNet text format); when given, no pre-training",
              [](State& s, const Node& n, const std::string& p) { s.weights = get_string(n, p); }, "none"),

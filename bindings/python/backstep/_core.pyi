@@ -9,7 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -727,6 +727,15 @@ class GradientForm(enum.Enum):
     @classmethod
     def __new__(cls, value):
         ...
+class LimitedCommandSensitivity(enum.Enum):
+    """
+    dv_c/dgains of a command a limit clipped: zero or the secant's share.
+    """
+    secant: typing.ClassVar[LimitedCommandSensitivity]
+    zero: typing.ClassVar[LimitedCommandSensitivity]
+    @classmethod
+    def __new__(cls, value):
+        ...
 class GainTunerParams:
     """
     Online gradient-descent tuning of Kanayama's gains (controller.adaptive).
@@ -793,6 +802,14 @@ class GainTunerParams:
         """
     @learning_rate.setter
     def learning_rate(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def limited_command(self) -> LimitedCommandSensitivity:
+        """
+        LimitedCommandSensitivity of a clipped command
+        """
+    @limited_command.setter
+    def limited_command(self, arg0: LimitedCommandSensitivity) -> None:
         ...
     @property
     def min_damping(self) -> float:
@@ -1181,6 +1198,14 @@ class DirectModelParams:
     def validate(self) -> None:
         ...
     @property
+    def dead_zone(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [dx m, dy m, dtheta rad] dead zone of online learning on the prediction error (0: off)
+        """
+    @dead_zone.setter
+    def dead_zone(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
     def init_scale(self) -> float:
         ...
     @init_scale.setter
@@ -1426,6 +1451,14 @@ class ControllerConfig:
         """
     @nn_learning_rate.setter
     def nn_learning_rate(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def pose_filter(self) -> PoseFilterParams:
+        """
+        PoseFilterParams of any controller type
+        """
+    @pose_filter.setter
+    def pose_filter(self, arg0: PoseFilterParams) -> None:
         ...
     @property
     def pretrain(self) -> bool:
@@ -1674,13 +1707,30 @@ class ExcitationParams:
     @turn_amplitude.setter
     def turn_amplitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class LatencyPredictor(enum.Enum):
+    """
+    How latency compensation predicts the state.
+    """
+    commands: typing.ClassVar[LatencyPredictor]
+    model: typing.ClassVar[LatencyPredictor]
+    @classmethod
+    def __new__(cls, value):
+        ...
 class LatencyCompensation:
     """
-    Predict the measured pose forward over `delay` from the controller's own commands (controller.latency_compensation).
+    Predict the measured state forward over `delay` from the controller's own output history (controller.latency_compensation).
     """
-    def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.0, predictor: LatencyPredictor = ..., correction_time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.1, robot: RobotParams = ...) -> None:
         ...
     def validate(self) -> None:
+        ...
+    @property
+    def correction_time_constant(self) -> float:
+        """
+        [s] low-pass of the model predictor's error correction
+        """
+    @correction_time_constant.setter
+    def correction_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def delay(self) -> float:
@@ -1689,6 +1739,38 @@ class LatencyCompensation:
         """
     @delay.setter
     def delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def predictor(self) -> LatencyPredictor:
+        """
+        LatencyPredictor.model or .commands
+        """
+    @predictor.setter
+    def predictor(self, arg0: LatencyPredictor) -> None:
+        ...
+    @property
+    def robot(self) -> RobotParams:
+        """
+        the nominal robot of the model predictor (make_controller fills it)
+        """
+    @robot.setter
+    def robot(self, arg0: RobotParams) -> None:
+        ...
+class PoseFilterParams:
+    """
+    Complementary filter of the measured pose (controller.pose_filter): dead-reckoned with the measured velocity, pulled to the fix with gain dt / (time_constant + dt).
+    """
+    def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def validate(self) -> None:
+        ...
+    @property
+    def time_constant(self) -> float:
+        """
+        tau [s]; 0 = off
+        """
+    @time_constant.setter
+    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class Feedback(enum.Enum):
     """

@@ -2,6 +2,7 @@
 
     python -m backstep compare config/paper.yaml --out out/paper
     python -m backstep run config/scenarios/circular.yaml --controller fixed --out out/circ [--figures]
+    python -m backstep imperfections --out out/imperfections
     python -m backstep controllers
 
 Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error (as the C++ CLI).
@@ -46,6 +47,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)")
     r.add_argument("--out", required=True, metavar="DIR")
     r.add_argument("--figures", action="store_true", help="also write the seven figures")
+
+    im = sub.add_parser("imperfections", help="every controller under each imperfection of a real loop: report.md",
+                        description="Every controller on the paper's scenarios and circular_mismatch under odometry, "
+                                    "noise, delay (with and without compensation), actuator lag, a torque-speed "
+                                    "limit and dropout: DIR/report.md and DIR/summary.json.")
+    im.add_argument("--out", required=True, metavar="DIR")
+    im.add_argument("--config-dir", default="config", metavar="DIR", help="where scenarios/ is (default: config)")
 
     sub.add_parser("controllers", help="list the controller names")
     return p
@@ -99,6 +107,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             return _compare(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "imperfections":
+            from .imperfections import main as imperfections
+
+            return imperfections(args.out, args.config_dir)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0
