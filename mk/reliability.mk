@@ -4,6 +4,10 @@
 #   make firmware        cross-compile examples/firmware for a Cortex-M4F, check
 #                        that no heap is linked, report flash/RAM and stack; and
 #                        run the host build of the same source (-fno-exceptions -fno-rtti)
+#   make firmware-run    run that image in QEMU (an STM32F405, Cortex-M4F): the
+#                        scenario with all five controllers against the host build,
+#                        instructions per control step, stack high-water mark, the
+#                        1 kHz budget; and an image without the FPU enabled must fail
 #   make fuzz            libFuzzer (clang 14): controller steps and the YAML loader,
 #                        FUZZ_SECONDS each (default 60), from tests/fuzz/corpus/
 #   make soak            10^7 control periods of adaptive-nn on circular_mismatch
@@ -26,7 +30,10 @@ SAN_OPT ?= -O1 -g1 -DNDEBUG
 SAN_ENV := ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1 \
            UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 
-.PHONY: test-sanitize firmware firmware-host fuzz fuzz-build soak
+FW_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib python3
+FW_SOURCES := $(wildcard examples/firmware/*) $(wildcard include/backstep/*.hpp)
+
+.PHONY: test-sanitize firmware firmware-run fuzz fuzz-build soak
 
 test-sanitize: deps
 	cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBACKSTEP_SANITIZE=ON \
@@ -36,8 +43,17 @@ test-sanitize: deps
 	$(SAN_ENV) ctest --test-dir $(SAN_BUILD) --output-on-failure -j $(JOBS)
 
 firmware: deps
-	@./tools/install-deps.sh gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-dev libstdc++-arm-none-eabi-newlib
+	@./tools/install-deps.sh $(FW_PACKAGES)
 	./examples/firmware/build.sh $(FW_BUILD)
+
+# After `make firmware` (as CI runs them) the image is current and not rebuilt.
+$(FW_BUILD)/arm/firmware.elf: $(FW_SOURCES) | deps
+	@./tools/install-deps.sh $(FW_PACKAGES)
+	./examples/firmware/build.sh $(FW_BUILD)
+
+firmware-run: $(FW_BUILD)/arm/firmware.elf
+	@./tools/install-deps.sh qemu-system-arm
+	python3 examples/firmware/firmware_run.py $(FW_BUILD)
 
 fuzz-build: deps
 	@./tools/install-deps.sh clang libclang-rt-14-dev

@@ -1,11 +1,13 @@
-/* Minimal Cortex-M4F image: 256 KiB flash, 64 KiB RAM, 8 KiB reserved for the stack. */
+/* Minimal Cortex-M4F image: 256 KiB flash, 64 KiB RAM, 8 KiB of it the stack.
+   PROBE: the next 64 KiB of the STM32F405's SRAM, for the cost measurement of
+   target_main.cpp only (not part of the firmware's RAM). */
 ENTRY(Reset_Handler)
 MEMORY
 {
   FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 256K
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 64K
+  PROBE (rw)  : ORIGIN = 0x20010000, LENGTH = 64K
 }
-_estack = ORIGIN(RAM) + LENGTH(RAM);
 _stack_size = 0x2000;
 
 SECTIONS
@@ -30,6 +32,10 @@ SECTIONS
     PROVIDE_HIDDEN(__fini_array_start = .); KEEP(*(SORT(.fini_array.*))) KEEP(*(.fini_array*))
     PROVIDE_HIDDEN(__fini_array_end = .);
   } > FLASH
+  /* The stack first, at the bottom of RAM: [_sstack, _estack). An overflow
+     leaves RAM (a bus fault) instead of overwriting .bss; target_main.cpp
+     paints it to measure the high-water mark. */
+  .stack (NOLOAD) : { . = ALIGN(8); _sstack = .; . = . + _stack_size; . = ALIGN(8); _estack = .; } > RAM
   _sidata = LOADADDR(.data);
   .data : { . = ALIGN(4); _sdata = .; *(.data*) . = ALIGN(4); _edata = .; } > RAM AT> FLASH
   .bss (NOLOAD) : {
@@ -37,6 +43,6 @@ SECTIONS
     *(.bss*) *(COMMON)
     . = ALIGN(4); _ebss = .; __bss_end__ = _ebss;
   } > RAM
-  .stack (NOLOAD) : { . = ALIGN(8); . = . + _stack_size; . = ALIGN(8); } > RAM
+  .probe (NOLOAD) : { *(.probe*) } > PROBE
   /DISCARD/ : { *(.ARM.attributes.discard) }
 }

@@ -1,27 +1,31 @@
 // Host test of the firmware source (built with -fno-exceptions -fno-rtti):
-// the timer ISR becomes a loop. Checks no fault, finite bounded torque,
-// gains adapted within the tuner's bounds and a settled tracking error.
-#include <cmath>
+// the timer ISR becomes a loop. Runs the 120 s circular scenario with each
+// of the five controllers and prints the same summary as the target image
+// (target_main.cpp); firmware_stats_ok() holds the claims checked.
+// Usage: firmware_host [PERIODS]   (default: the scenario's 12 000)
 #include <cstdio>
 #include <cstdlib>
 
 #include "firmware.hpp"
+#include "firmware_report.hpp"
 
 int main(int argc, char** argv) {
-  const long periods = argc > 1 ? std::atol(argv[1]) : 12000;  // 120 s
-  firmware_init();
-  for (long k = 0; k < periods; ++k) control_step();
-  const FirmwareStats& s = g_stats;
-  std::printf("firmware host run: %lu periods, faults %lu, plant faults %lu, last error %.4f m, "
-              "max error after 30 s %.4f m, gains [%.3f %.3f %.3f], torque [%.3f %.3f]\n",
-              (unsigned long)s.periods, (unsigned long)s.faults, (unsigned long)s.plant_faults, double(s.last_error),
-              double(s.max_error_after_3000), double(s.gains[0]), double(s.gains[1]), double(s.gains[2]),
-              double(s.torque[0]), double(s.torque[1]));
-  bool ok = s.faults == 0 && s.plant_faults == 0 && std::isfinite(s.max_error_after_3000) &&
-            s.max_error_after_3000 < 0.1f && std::isfinite(s.torque[0]) && std::isfinite(s.torque[1]) &&
-            std::fabs(s.torque[0]) <= 10.f && std::fabs(s.torque[1]) <= 10.f;
-  for (int i = 0; i < 3; ++i) ok = ok && std::isfinite(s.gains[i]);
-  ok = ok && s.gains[1] >= 1.f && s.gains[1] <= 400.f && s.gains[2] >= 0.5f && s.gains[2] <= 80.f;
+  const long arg = argc > 1 ? std::atol(argv[1]) : long(kScenarioPeriods);
+  const std::uint32_t periods = arg > 0 ? std::uint32_t(arg) : kScenarioPeriods;
+  bool ok = true;
+  for (std::uint32_t c = 0; c < kControllerCount; ++c) {
+    firmware_init(c);
+    for (std::uint32_t k = 0; k < periods; ++k) control_step();
+    const bool pass = firmware_stats_ok(g_stats, periods);
+    char line[320];
+    LineWriter summary(line, sizeof line);
+    format_summary(g_stats, summary);
+    std::printf("%s: %s\n", summary.c_str(), pass ? "ok" : "FAIL");
+    LineWriter bits(line, sizeof line);
+    format_bits(g_stats, bits);
+    std::printf("%s\n", bits.c_str());
+    ok = ok && pass;
+  }
   std::printf("%s\n", ok ? "PASS" : "FAIL");
   return ok ? 0 : 1;
 }

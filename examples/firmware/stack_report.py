@@ -36,7 +36,7 @@ def deepest(fn, stack=()):
         return memo[fn]
     own = frames.get(fn, (0, "unknown"))[0]
     if fn not in frames:
-        unknown.add(labels.get(fn, fn))
+        unknown.add(labels.get(fn, fn.split(":")[-1]))
     best = (0, [])
     for callee in edges.get(fn, ()):
         d = deepest(callee, stack + (fn,))
