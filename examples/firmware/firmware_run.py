@@ -32,8 +32,8 @@ CLOCK_HZ = 168e6          # the STM32F405's core clock, SysTick's clock in QEMU'
 NS_PER_INSTRUCTION = 1.0  # -icount shift=0
 CPI = 1.5                 # assumed cycles per instruction on the real chip (see the README)
 BUDGET_US = 1000.0 / 5    # 1 kHz loop, 5x margin
-# The extended (FPU) exception frame: 26 words, plus 4 B of alignment padding.
-EXCEPTION_FRAME_BYTES = 108
+# The extended (FPU) exception frame: 26 words, and at most 4 B of alignment padding.
+EXCEPTION_FRAME_BYTES = 104 + 4
 # Host vs target: the same float code (-ffp-contract=off on both, Eigen's
 # scalar paths on both), except libm (newlib's float sinf, cosf, expf, ...
 # against glibc's), whose results differ in the last bit; the stable loop
@@ -140,13 +140,13 @@ def main():
             failures.append(f"{name}: ISR stack {c['isr_stack_bytes']} B above the static bound "
                             f"{bound} + {EXCEPTION_FRAME_BYTES} B")
     table = "\n".join(rows)
-    print(f"firmware-run: cost per control step (Controller::step with its reference sample), "
+    print(f"firmware-run: cost per control step (controller_update: reference sample, Controller::step, bookkeeping), "
           f"{CLOCK_HZ / 1e6:.0f} MHz, CPI {CPI} assumed; resolution one SysTick tick = {1e9 / CLOCK_HZ:.2f} instructions")
     print(table)
     hw = max((c["stack_high_water_bytes"] for c in costs.values()), default=0)
     isr = max((c["isr_stack_bytes"] for c in costs.values()), default=0)
     print(f"firmware-run: stack high-water {hw} B of {next(iter(costs.values()))['stack_size_bytes'] if costs else 0} B; "
-          f"worst ISR depth {isr} B (static bound of SysTick_Handler {bound} B + {EXCEPTION_FRAME_BYTES} B exception frame)")
+          f"worst ISR depth {isr} B (static bound of SysTick_Handler {bound} B + 104 B exception frame, + 4 B padding allowed)")
     if "adaptive-nn" in costs:
         t = microseconds(costs["adaptive-nn"]["step_ticks_max"])
         print(f"firmware-run: budget: adaptive-nn worst step {t:.1f} us <= {BUDGET_US:.0f} us (1 kHz, 5x margin): "
