@@ -60,5 +60,36 @@ TYPED_TEST(NoAllocation, EveryControllerStepAllocatesNothing) {
   }
 }
 
+// The real loop: every sensor imperfection, the motors, torque noise and a
+// step, the physical limits, latency compensation and the pose filter on.
+TYPED_TEST(NoAllocation, TheRealLoopAllocatesNothing) {
+  using S = TypeParam;
+  for (const std::string& type : controller_types()) {
+    ScenarioConfig c = paper_scenario("circular");
+    c.sensors.feedback = Feedback::odometry;
+    c.sensors.encoder_ticks_per_rev = 1024;
+    c.sensors.pose_noise = Vec3<double>(0.005, 0.005, 0.01);
+    c.sensors.velocity_noise = Vec2<double>(0.02, 0.02);
+    c.sensors.delay = 0.05;
+    c.sensors.dropout = 0.05;
+    c.sensors.blackout = Vec2<double>(0.3, 0.4);
+    c.plant.actuator.time_constant = 0.02;
+    c.plant.actuator.stall_torque = 6;
+    c.plant.actuator.no_load_speed = 15;
+    c.plant.disturbance.noise = Vec2<double>(0.1, 0.1);
+    c.plant.disturbance.step_time = 0.2;
+    c.plant.disturbance.step_duration = 0.5;
+    c.plant.disturbance.step_torque = Vec2<double>(0.5, -0.5);
+    c.controller.backstepping.physical.enabled = true;
+    c.controller.latency_compensation.delay = 0.05;
+    c.controller.pose_filter.time_constant = 0.05;
+    ScenarioRun<S> run(c, type);
+    for (int k = 0; k < 10; ++k) run.simulation().step();
+    test::NoAllocationScope guard;
+    for (int k = 0; k < 1000; ++k) run.simulation().step();
+    EXPECT_EQ(guard.allocations(), 0) << type;
+  }
+}
+
 }  // namespace
 }  // namespace backstep
