@@ -5,6 +5,7 @@
 #   make python-test   pytest, warnings as errors (part of `make test`)
 #   make report        python -m backstep compare config/paper.yaml --out out/paper
 #   make imperfections python -m backstep imperfections --out out/imperfections
+#   make generalisation python -m backstep generalisation --out out/generalisation
 #   make python-stubs  regenerate bindings/python/backstep/_core.pyi after changing the bindings
 #
 # The package is built by scikit-build-core in build-python/ (kept between
@@ -25,7 +26,7 @@ PY_SOURCES := pyproject.toml CMakeLists.txt \
 REPORT_CONFIG ?= config/paper.yaml
 REPORT_OUT ?= out/paper
 
-.PHONY: python python-test python-stubs report imperfections
+.PHONY: python python-test python-stubs report imperfections generalisation
 
 $(PY):
 	python3 -m venv $(VENV)
@@ -61,6 +62,10 @@ report: python
 # What each imperfection of a real robot's loop costs (sensors, delay, motors).
 imperfections: python
 	$(PY) -m backstep imperfections --out out/imperfections
+
+# The adaptive controllers on the paths of config/benchmark/ (issue 17).
+generalisation: python
+	$(PY) -m backstep generalisation --out out/generalisation
 
 test: python-test
 demo: python

@@ -27,7 +27,7 @@ __version__ = getattr(_core, "__version__", "0.0.0")
 __all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
                  {"Log", "SimulationResult", "load_scenario", "scenario_config", "simulate"})
 
-_SUBMODULES = ("figures", "compare", "report", "cli", "imperfections")
+_SUBMODULES = ("figures", "compare", "report", "cli", "imperfections", "generalisation")
 
 
 def __getattr__(name: str):

@@ -3,6 +3,7 @@
     python -m backstep compare config/paper.yaml --out out/paper
     python -m backstep run config/scenarios/circular.yaml --controller fixed --out out/circ [--figures]
     python -m backstep imperfections --out out/imperfections
+    python -m backstep generalisation --out out/generalisation
     python -m backstep controllers
 
 Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error (as the C++ CLI).
@@ -54,6 +55,14 @@ def _parser() -> argparse.ArgumentParser:
                                     "limit and dropout: DIR/report.md and DIR/summary.json.")
     im.add_argument("--out", required=True, metavar="DIR")
     im.add_argument("--config-dir", default="config", metavar="DIR", help="where scenarios/ is (default: config)")
+
+    ge = sub.add_parser("generalisation", help="the adaptive controllers beyond the paper's four paths: report.md",
+                        description="fixed, adaptive-exact and adaptive-nn on every config/benchmark/ scenario and "
+                                    "the paper's four, from the paper's and from detuned gains: the IAE cut per "
+                                    "family, design and held-out sets: DIR/report.md and DIR/summary.json.")
+    ge.add_argument("--out", required=True, metavar="DIR")
+    ge.add_argument("--config-dir", default="config", metavar="DIR",
+                    help="where benchmark/ and scenarios/ are (default: config)")
 
     sub.add_parser("controllers", help="list the controller names")
     return p
@@ -111,6 +120,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             from .imperfections import main as imperfections
 
             return imperfections(args.out, args.config_dir)
+        if args.command == "generalisation":
+            from .generalisation import main as generalisation
+
+            return generalisation(args.out, args.config_dir)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0

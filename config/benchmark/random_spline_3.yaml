@@ -1,0 +1,26 @@
+# A smooth random spline (seed 3): 12 steps of a random walk, 0.3-0.8 m/s.
+# family: random
+# held_out: true
+# Written by tools/make-benchmark-paths.py; keys: config/README.md.
+name: random_spline_3
+duration: 35.9                    # [s]
+initial_pose: [0.1501, 0.2597, -0.8241]  # [x m, y m, theta rad]
+initial_velocity: [0.0, 0.0]
+
+trajectory:
+  type: waypoints
+  csv: random_spline_3.csv
+  interpolation: cubic
+
+robot: ../robot.yaml              # the controller's nominal model (path relative to this file)
+
+simulation:
+  control_period: 0.01            # T [s]
+  substeps: 10                    # RK4 steps of the plant per control period
+
+controller:
+  type: fixed
+  gains:
+    k_x: 1.0                      # K_x [1/s]
+    k_y: 55.0                     # K_y [1/m^2], the paper's
+    k_theta: 15.0                 # K_theta [1/m]
