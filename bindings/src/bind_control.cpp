@@ -35,14 +35,18 @@ struct StepResult {
 void bind_trajectories(py::module_& m) {
   using RS = ReferenceSample<S>;
   py::class_<RS>(m, "ReferenceSample", "One sample of a reference: pose q_r, v_r, omega_r and their rates.")
-      .def(py::init([](const V3& pose, S v, S omega, S v_dot, S omega_dot) { return RS{pose, v, omega, v_dot, omega_dot}; }),
+      .def(py::init([](const V3& pose, S v, S omega, S v_dot, S omega_dot, bool at_rest) {
+             return RS{pose, v, omega, v_dot, omega_dot, at_rest};
+           }),
            py::arg_v("pose", V3::Zero().eval(), "[0.0, 0.0, 0.0]"), py::arg("v") = 0.0, py::arg("omega") = 0.0, py::arg("v_dot") = 0.0,
-           py::arg("omega_dot") = 0.0)
+           py::arg("omega_dot") = 0.0, py::arg("at_rest") = false)
       .def_readwrite("pose", &RS::pose, "q_r = [x_r, y_r, theta_r] [m, m, rad]")
       .def_readwrite("v", &RS::v, "v_r [m/s]")
       .def_readwrite("omega", &RS::omega, "omega_r [rad/s]")
       .def_readwrite("v_dot", &RS::v_dot, "dv_r/dt [m/s^2]")
       .def_readwrite("omega_dot", &RS::omega_dot, "domega_r/dt [rad/s^2]")
+      .def_readwrite("at_rest", &RS::at_rest,
+                     "the reference holds this pose (end of a path, a stop): the posture law runs")
       .def(
           "to_dict",
           [](const RS& r) {
@@ -52,19 +56,22 @@ void bind_trajectories(py::module_& m) {
             d["omega"] = r.omega;
             d["v_dot"] = r.v_dot;
             d["omega_dot"] = r.omega_dot;
+            d["at_rest"] = r.at_rest;
             return d;
           },
-          "{'pose': array, 'v': ..., 'omega': ..., 'v_dot': ..., 'omega_dot': ...}")
+          "{'pose': array, 'v': ..., 'omega': ..., 'v_dot': ..., 'omega_dot': ..., 'at_rest': ...}")
       .def("__repr__", [](const RS& r) {
         return "ReferenceSample(pose=[" + repr_number(r.pose[0]) + ", " + repr_number(r.pose[1]) + ", " +
                repr_number(r.pose[2]) + "], v=" + repr_number(r.v) + ", omega=" + repr_number(r.omega) +
-               ", v_dot=" + repr_number(r.v_dot) + ", omega_dot=" + repr_number(r.omega_dot) + ")";
+               ", v_dot=" + repr_number(r.v_dot) + ", omega_dot=" + repr_number(r.omega_dot) +
+               (r.at_rest ? ", at_rest=True)" : ")");
       });
 
   py::class_<Trajectory<S>>(m, "Trajectory", "A reference trajectory: sample(t) -> ReferenceSample.")
       .def("sample", &Trajectory<S>::sample, py::arg("t"), "The reference at time t [s].");
 
-  py::class_<LinearTrajectory<S>, Trajectory<S>>(m, "LinearTrajectory", "Straight line at constant speed.")
+  py::class_<LinearTrajectory<S>, Trajectory<S>>(m, "LinearTrajectory",
+                                                 "Straight line at constant speed (negative: backwards, facing heading).")
       .def(py::init<V2, S, S>(), py::arg_v("start", V2::Zero().eval(), "[0.0, 0.0]"), py::arg("heading") = S(EIGEN_PI / 4),
            py::arg("speed") = 0.5);
   py::class_<SinusoidalTrajectory<S>, Trajectory<S>>(m, "SinusoidalTrajectory",
@@ -72,7 +79,8 @@ void bind_trajectories(py::module_& m) {
       .def(py::init<S, S, S, V2>(), py::arg("forward_speed") = 0.5, py::arg("amplitude") = 1.0,
            py::arg("angular_frequency") = 0.5, py::arg_v("start", V2::Zero().eval(), "[0.0, 0.0]"));
   py::class_<CircularTrajectory<S>, Trajectory<S>>(m, "CircularTrajectory",
-                                                   "Circle about a centre at constant speed (direction +1: CCW).")
+                                                   "Circle about a centre at constant speed (direction +1: CCW; "
+                                                   "negative speed: driven backwards).")
       .def(py::init<V2, S, S, S, int>(), py::arg_v("centre", V2::Zero().eval(), "[0.0, 0.0]"), py::arg("radius") = 1.5,
            py::arg("speed") = 0.5, py::arg("start_angle") = S(-EIGEN_PI / 2), py::arg("direction") = 1);
 
@@ -94,11 +102,18 @@ void bind_trajectories(py::module_& m) {
                                    "or a C1 cubic Hermite spline.");
   bind_enum<WT::Interpolation>(wt, "Interpolation", false, "How waypoints are joined.",
                                {{"linear", WT::Interpolation::linear}, {"cubic", WT::Interpolation::cubic}});
-  wt.def(py::init([to_waypoints](const Points& points, WT::Interpolation interpolation) {
-           return std::make_unique<WT>(to_waypoints(points), interpolation);
+  bind_enum<Motion>(m, "Motion", false,
+                    "Which way the robot faces along waypoints: forward, reverse, or autodetect (backwards between "
+                    "cusps; trajectory.motion: auto).",
+                    {{"forward", Motion::forward}, {"reverse", Motion::reverse}, {"autodetect", Motion::autodetect}});
+  wt.def(py::init([to_waypoints](const Points& points, WT::Interpolation interpolation, Motion motion) {
+           return std::make_unique<WT>(to_waypoints(points), interpolation, motion);
          }),
          py::arg("points"), py::arg_v("interpolation", WT::Interpolation::cubic, "WaypointTrajectory.Interpolation.cubic"),
+         py::arg_v("motion", Motion::forward, "Motion.forward"),
          "points: an N x 3 array of [t, x, y] rows, t strictly increasing.")
+      .def_property_readonly("motion", &WT::motion)
+      .def("reversed", &WT::reversed, py::arg("segment"), "Whether segment i (waypoint i to i + 1) is driven backwards.")
       .def_static(
           "polygon",
           [](const Eigen::Matrix<S, Eigen::Dynamic, 2, Eigen::RowMajor>& corners, S speed, bool closed) {
@@ -147,18 +162,41 @@ void bind_kanayama(py::module_& m) {
   using L = VelocityLimits<S>;
   const L dl{};
   py::class_<L>(m, "VelocityLimits", "Limits on the commanded body velocity (math.inf disables one).")
-      .def(py::init([](S v_max, S omega_max, S accel_max, S alpha_max) {
-             L l{v_max, omega_max, accel_max, alpha_max};
+      .def(py::init([](S v_max, S omega_max, S accel_max, S alpha_max, S jerk_max, S angular_jerk_max) {
+             L l{v_max, omega_max, accel_max, alpha_max, jerk_max, angular_jerk_max};
              check(l.validate());
              return l;
            }),
            py::arg("v_max") = dl.v_max, py::arg("omega_max") = dl.omega_max, py::arg("accel_max") = dl.accel_max,
-           py::arg("alpha_max") = dl.alpha_max)
+           py::arg("alpha_max") = dl.alpha_max, py::arg("jerk_max") = dl.jerk_max,
+           py::arg("angular_jerk_max") = dl.angular_jerk_max)
       .def_readwrite("v_max", &L::v_max, "|v_c| [m/s]")
       .def_readwrite("omega_max", &L::omega_max, "|omega_c| [rad/s]")
       .def_readwrite("accel_max", &L::accel_max, "|dv_c/dt| [m/s^2]")
       .def_readwrite("alpha_max", &L::alpha_max, "|domega_c/dt| [rad/s^2]")
+      .def_readwrite("jerk_max", &L::jerk_max, "|d2v_c/dt2| [m/s^3] (math.inf: none)")
+      .def_readwrite("angular_jerk_max", &L::angular_jerk_max, "|d2omega_c/dt2| [rad/s^3] (math.inf: none)")
       .def("validate", [](const L& l) { check(l.validate()); });
+
+  using PG = PostureGains<S>;
+  const PG dpg{};
+  py::class_<PG>(m, "PostureGains",
+                 "The posture law while the reference is at rest (Aicardi et al. 1995; controller.posture).")
+      .def(py::init([](S k_rho, S k_alpha, S k_psi, S position_tolerance, S heading_tolerance) {
+             PG g{k_rho, k_alpha, k_psi, position_tolerance, heading_tolerance};
+             check(g.validate());
+             return g;
+           }),
+           py::arg("k_rho") = dpg.k_rho, py::arg("k_alpha") = dpg.k_alpha, py::arg("k_psi") = dpg.k_psi,
+           py::arg("position_tolerance") = dpg.position_tolerance, py::arg("heading_tolerance") = dpg.heading_tolerance)
+      .def_readwrite("k_rho", &PG::k_rho, "[1/s]: v_c = k_rho rho cos alpha")
+      .def_readwrite("k_alpha", &PG::k_alpha, "[1/s]")
+      .def_readwrite("k_psi", &PG::k_psi, "h [-], weight of the approach direction psi")
+      .def_readwrite("position_tolerance", &PG::position_tolerance, "[m]")
+      .def_readwrite("heading_tolerance", &PG::heading_tolerance, "[rad]")
+      .def("validate", [](const PG& g) { check(g.validate()); });
+  m.def("posture_law", &posture_law<S>, py::arg("error"), py::arg("direction"), py::arg("gains"),
+        "The posture law: [v_c, omega_c] towards the pose e_p describes (direction +1 forwards, -1 backwards).");
 
   m.def("kanayama_law", &kanayama_law<S>, py::arg("error"), py::arg("v_r"), py::arg("omega_r"), py::arg("gains"),
         "Kanayama's law without limits: [v_c, omega_c].");
@@ -175,7 +213,8 @@ void bind_kanayama(py::module_& m) {
 
   using K = KanayamaController<S>;
   py::class_<K>(m, "KanayamaController", "Kanayama's back-stepping kinematic controller with velocity limits.")
-      .def(py::init<const L&>(), py::arg_v("limits", L{}, "VelocityLimits()"))
+      .def(py::init<const L&, const PG&>(), py::arg_v("limits", L{}, "VelocityLimits()"),
+           py::arg_v("posture", PG{}, "PostureGains()"))
       .def(
           "reset", [](K& k, const V2& last) { k.reset(last); }, py::arg_v("last_command", V2::Zero().eval(), "[0.0, 0.0]"),
            "Start the rate limiter from a known command (e.g. the measured velocity).")
@@ -329,19 +368,20 @@ void bind_controllers(py::module_& m) {
   using BP = BacksteppingParams<S>;
   py::class_<BP>(m, "BacksteppingParams", "Gains, limits, wheel PD and nominal geometry of a back-stepping controller.")
       .def(py::init([](const KanayamaGains<S>& gains, const VelocityLimits<S>& limits, const WheelPdParams<S>& pd,
-                       const WheelGeometry<S>& geometry, const PL& physical) {
-             BP p{gains, limits, pd, geometry, physical};
+                       const WheelGeometry<S>& geometry, const PL& physical, const PostureGains<S>& posture) {
+             BP p{gains, limits, pd, geometry, physical, posture};
              check(p.validate());
              return p;
            }),
            py::arg_v("gains", KanayamaGains<S>{}, "KanayamaGains()"), py::arg_v("limits", VelocityLimits<S>{}, "VelocityLimits()"),
            py::arg_v("wheel_pd", WheelPdParams<S>{}, "WheelPdParams()"), py::arg_v("geometry", WheelGeometry<S>{}, "WheelGeometry()"),
-           py::arg_v("physical", PL{}, "PhysicalLimits()"))
+           py::arg_v("physical", PL{}, "PhysicalLimits()"), py::arg_v("posture", PostureGains<S>{}, "PostureGains()"))
       .def_readwrite("gains", &BP::gains)
       .def_readwrite("limits", &BP::limits)
       .def_readwrite("wheel_pd", &BP::wheel_pd)
       .def_readwrite("geometry", &BP::geometry)
       .def_readwrite("physical", &BP::physical, "PhysicalLimits: the traction and tipping limits, when enabled")
+      .def_readwrite("posture", &BP::posture, "PostureGains: the law while the reference is at rest")
       .def("validate", [](const BP& p) { check(p.validate()); });
 
   using CS = StepResult<ControlOutput<S>>;

@@ -31,14 +31,17 @@ using V5 = Vec5<S>;
 
 void bind_status(py::module_& m) {
   bind_enum<Status>(m, "Status", true,
-                    "What a real-time step reports, as bit flags (several may be set). A value at or above "
-                    "fault_invalid_input means the output is the safe fallback (zero torque), not a command. The "
+                    "What a real-time step reports, as bit flags (several may be set). With fault_invalid_input or "
+                    "fault_invalid_dt set, the output is the safe fallback (zero torque), not a command. The "
                     "log's `status` column holds these bits as a number: Status(int(x)).",
                     {{"ok", Status::ok},
                      {"command_limited", Status::command_limited},
                      {"torque_saturated", Status::torque_saturated},
                      {"gains_clipped", Status::gains_clipped},
                      {"traction_limited", Status::traction_limited},
+                     {"watchdog_braking", Status::watchdog_braking},
+                     {"watchdog_holding", Status::watchdog_holding},
+                     {"posture", Status::posture},
                      {"fault_invalid_input", Status::fault_invalid_input},
                      {"fault_invalid_dt", Status::fault_invalid_dt}});
   m.def("is_fault", [](Status s) { return is_fault(s); }, py::arg("status"),

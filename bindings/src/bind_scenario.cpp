@@ -147,7 +147,9 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("nn_computed_torque", &CC::nn_computed_torque, "network, tuning law and K_w of nn-computed-torque")
       .def_readwrite("excitation", &CC::excitation, "adaptive-nn's identification run (pre-training)")
       .def_readwrite("latency_compensation", &CC::latency_compensation, "LatencyCompensation of any controller type")
-      .def_readwrite("pose_filter", &CC::pose_filter, "PoseFilterParams of any controller type");
+      .def_readwrite("pose_filter", &CC::pose_filter, "PoseFilterParams of any controller type")
+      .def_readwrite("watchdog_timeout", &CC::watchdog_timeout,
+                     "[s] without a valid measurement before braking to rest (controller.watchdog.timeout; inf: off)");
 }
 
 // ---------------------------------------------------------------------------
@@ -212,7 +214,8 @@ void bind_config(py::module_& m) {
             for (Eigen::Index i = 0; i < p.rows(); ++i) c.waypoints.push_back({p(i, 0), p(i, 1), p(i, 2)});
           },
           "N x 3 array of [t, x, y] (waypoints)")
-      .def_readwrite("interpolation", &TC::interpolation, "WaypointTrajectory.Interpolation (waypoints)");
+      .def_readwrite("interpolation", &TC::interpolation, "WaypointTrajectory.Interpolation (waypoints)")
+      .def_readwrite("motion", &TC::motion, "Motion (waypoints): forward, reverse or autodetect");
 
   using CC = ControllerConfig;
   py::class_<CC> cc(m, "ControllerConfig", "The `controller:` section: type, back-stepping parameters, ...");

@@ -108,6 +108,7 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
       }
       previous_dvc_dalpha_.row(i) *= share;
     }
+    if (has(sc, Status::posture)) previous_dvc_dalpha_.setZero();  // the posture law does not use the gains
     source_.record_command(out.command, measured, heading);
     previous_heading_ = heading;
     has_previous_ = true;

@@ -94,17 +94,19 @@ struct ComputedTorqueParams {
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m] (the PD loop's limit)
   bool curvature_keeping = true;   ///< scale both torques together when one saturates
   PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits
+  PostureGains<Scalar> posture;     ///< the law while the reference is at rest
 
-  /// Gains, limits, torque limit, curvature keeping and physical limits of the PD baseline.
+  /// Gains, limits, torque limit, curvature keeping, physical limits and posture law of the PD baseline.
   static ComputedTorqueParams from(const BacksteppingParams<Scalar>& b, const RobotParams<Scalar>& model,
                                    const ComputedTorqueLoop<Scalar>& loop) {
-    return {b.gains, b.limits, model, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical};
+    return {b.gains, b.limits, model, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical, b.posture};
   }
 
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
     if (!(e = limits.validate()).ok()) return e;
+    if (!(e = posture.validate()).ok()) return e;
     if (!(e = model.validate()).ok()) return e;
     if (!(e = loop.validate()).ok()) return e;
     if (!(e = physical.validate()).ok()) return e;
@@ -135,7 +137,7 @@ class ComputedTorqueController final : public Controller<Scalar> {
  public:
   /// Validates (throws InvalidParameter) and evaluates M̄, N, B̄⁻¹, F̄ once.
   explicit ComputedTorqueController(const ComputedTorqueParams<Scalar>& p = {})
-      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), physical_(p.physical) {
+      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits, p.posture), physical_(p.physical) {
     WheelFriction<Scalar> friction;
     friction.viscous = p.loop.model_viscous_friction;
     const ReducedDynamics<Scalar> model(p.model, friction);
@@ -418,16 +420,19 @@ struct NnComputedTorqueParams {
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m] (the PD loop's limit)
   bool curvature_keeping = true;
   PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (needs the robot's masses)
+  PostureGains<Scalar> posture;     ///< the law while the reference is at rest
 
-  /// Gains, limits, geometry, torque limit, curvature keeping and physical limits of the PD baseline.
+  /// Gains, limits, geometry, torque limit, curvature keeping, physical limits and posture law of the PD baseline.
   static NnComputedTorqueParams from(const BacksteppingParams<Scalar>& b, const NnComputedTorqueLoop<Scalar>& loop) {
-    return {b.gains, b.limits, b.geometry, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical};
+    return {b.gains, b.limits, b.geometry, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical,
+            b.posture};
   }
 
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
     if (!(e = limits.validate()).ok()) return e;
+    if (!(e = posture.validate()).ok()) return e;
     if (!(e = geometry.validate()).ok()) return e;
     if (!(e = loop.validate()).ok()) return e;
     if (!(e = physical.validate()).ok()) return e;
@@ -444,7 +449,7 @@ class NnComputedTorqueController final : public Controller<Scalar> {
 
   explicit NnComputedTorqueController(const NnComputedTorqueParams<Scalar>& p = {})
       : p_((throw_if_invalid(p.validate()), p)),
-        kinematic_(p.limits),
+        kinematic_(p.limits, p.posture),
         physical_(p.physical),
         net_(p.loop.seed, p.loop.init_scale),
         initial_(net_) {}

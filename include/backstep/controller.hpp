@@ -51,11 +51,13 @@ struct BacksteppingParams {
   WheelPdParams<Scalar> wheel_pd;
   WheelGeometry<Scalar> geometry;  ///< the controller's nominal R and L (for inverse kinematics)
   PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (controller.limits.physical)
+  PostureGains<Scalar> posture;     ///< the law while the reference is at rest (controller.posture)
 
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
     if (!(e = limits.validate()).ok()) return e;
+    if (!(e = posture.validate()).ok()) return e;
     if (!(e = wheel_pd.validate()).ok()) return e;
     if (!(e = physical.validate()).ok()) return e;
     return geometry.validate();
@@ -69,7 +71,7 @@ template <class Scalar>
 class BacksteppingCore {
  public:
   explicit BacksteppingCore(const BacksteppingParams<Scalar>& p)
-      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd), physical_(p.physical) {}
+      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits, p.posture), pd_(p.wheel_pd), physical_(p.physical) {}
 
   void reset(const PlantState<Scalar>& measured) noexcept {
     kinematic_.reset(measured.template tail<2>());

@@ -6,7 +6,8 @@
 //
 //   ∂e_p/∂α = (−G + d e₃ᵀ G) ∂v_c/∂α,   G = T_e(θ_k) ∂q_k/∂v_c,k−1   (3×2)
 //   d = [e_y, −e_x, 0]ᵀ  (the ∂T_e/∂θ term; zero in the paper's simplified form)
-//   ∂v_c/∂α = [[e_x, 0, 0], [0, v_r e_y, v_r sin e_θ]]   (rows zeroed where a limit clipped)
+//   ∂v_c/∂α = [[e_x, 0, 0], [0, v_r e_y, |v_r| sin e_θ]]   (rows zeroed where a limit clipped;
+//             all zero under the posture law, which the gains do not enter)
 //   ∂J/∂α = e_pᵀ Γ ∂e_p/∂α
 //
 // G comes from the model's equations (`kinematic_sensitivity`) or from a
@@ -128,7 +129,7 @@ Mat23<Scalar> command_gain_sensitivity(const Vec3<Scalar>& e, Scalar v_r) noexce
   Mat23<Scalar> D;
   Scalar s, c;
   sin_cos(e[2], s, c);  // as kanayama_law
-  D << e[0], Scalar(0), Scalar(0), Scalar(0), v_r * e[1], v_r * s;
+  D << e[0], Scalar(0), Scalar(0), Scalar(0), v_r * e[1], (v_r < Scalar(0) ? -v_r : v_r) * s;  // |v_r|: the reverse form
   return D;
 }
 

@@ -4,7 +4,31 @@
 //
 //   e_p = T_e(θ)(q_r − q), e_θ wrapped
 //   v_c = v_r cos e_θ + K_x e_x
-//   ω_c = ω_r + v_r (K_y e_y + K_θ sin e_θ)
+//   ω_c = ω_r + v_r K_y e_y + |v_r| K_θ sin e_θ
+//
+// |v_r| in the heading term is the reverse form (MATH.md "Reversing"): with
+// V = ½(e_x² + e_y²) + (1 − cos e_θ)/K_y the error dynamics give
+// V̇ = −K_x e_x² − (v_r K_θ/K_y) sin² e_θ for the paper's v_r K_θ sin e_θ,
+// which grows for v_r < 0; with |v_r| it is −K_x e_x² − (|v_r| K_θ/K_y)
+// sin² e_θ ≤ 0 for both signs. For v_r ≥ 0 it is the paper's law, bit for bit.
+//
+// When the reference holds a pose (ReferenceSample::at_rest) every term
+// but K_x e_x vanishes with v_r, so the controller switches to the polar
+// posture law of Aicardi, Casalino, Bicchi and Balestrino ("Closed loop
+// steering of unicycle-like vehicles via Lyapunov techniques", IEEE RAM
+// 2(1), 1995), on ρ = |(e_x, e_y)|, α = atan2(e_y, e_x) (the goal seen from
+// the robot's heading) and ψ = α − e_θ (the robot seen from the goal's):
+//   v_c = k_ρ ρ cos α,   ω_c = k_α α + k_ρ (sin α cos α / α)(α + h ψ)
+// V = ½(ρ² + α² + h ψ²) gives V̇ = −k_ρ cos²α ρ² − k_α α² ≤ 0: the pose,
+// heading included, converges, and α² + h ψ² never grows, so the law never
+// reaches ψ = ±π, where it would be discontinuous. It is smooth everywhere
+// but at ρ = 0 and converges exponentially (the smooth time-varying laws,
+// Samson's or Pomet's, converge as t^(-1/2) and oscillate). Backwards goals
+// use the same law on the mirrored robot (heading + π, v_c → −v_c); the
+// direction that makes V smaller is chosen when the rest begins and kept
+// until the reference moves, and within the goal tolerance the command is
+// zero until the error leaves twice that tolerance: no switching back and
+// forth at either switch.
 #pragma once
 
 #include "backstep/kinematics.hpp"
@@ -37,6 +61,12 @@ struct VelocityLimits {
   Scalar omega_max = Scalar(4);      ///< |ω_c| [rad/s]
   Scalar accel_max = Scalar(5);      ///< |v̇_c| [m/s²]
   Scalar alpha_max = Scalar(30);     ///< |ω̇_c| [rad/s²]
+  Scalar jerk_max = std::numeric_limits<Scalar>::infinity();          ///< |v̈_c| [m/s³]
+  Scalar angular_jerk_max = std::numeric_limits<Scalar>::infinity();  ///< |ω̈_c| [rad/s³]
+
+  bool jerk_limited() const noexcept {
+    return jerk_max < std::numeric_limits<Scalar>::infinity() || angular_jerk_max < std::numeric_limits<Scalar>::infinity();
+  }
 
   ParamError validate() const noexcept {
     const auto pos_or_inf = [](const char* key, Scalar v) -> ParamError {
@@ -46,9 +76,60 @@ struct VelocityLimits {
     if (!(e = pos_or_inf("controller.limits.v_max", v_max)).ok()) return e;
     if (!(e = pos_or_inf("controller.limits.omega_max", omega_max)).ok()) return e;
     if (!(e = pos_or_inf("controller.limits.accel_max", accel_max)).ok()) return e;
+    if (!(e = pos_or_inf("controller.limits.jerk_max", jerk_max)).ok()) return e;
+    if (!(e = pos_or_inf("controller.limits.angular_jerk_max", angular_jerk_max)).ok()) return e;
     return pos_or_inf("controller.limits.alpha_max", alpha_max);
   }
 };
+
+/// The posture law of the file comment (controller.posture.*).
+template <class Scalar>
+struct PostureGains {
+  Scalar k_rho = Scalar(1);    ///< k_ρ [1/s]: the distance's decay rate (with α = 0)
+  Scalar k_alpha = Scalar(3);  ///< k_α [1/s]
+  Scalar k_psi = Scalar(2);    ///< h [-]: weight of the approach direction ψ
+  Scalar position_tolerance = Scalar(0.003);  ///< ρ [m] within which (with the heading) the goal is reached
+  Scalar heading_tolerance = Scalar(0.005);   ///< |e_θ| [rad] within which (with ρ) the goal is reached
+
+  ParamError validate() const noexcept {
+    ParamError e;
+    if (!(e = check_positive("controller.posture.k_rho", k_rho)).ok()) return e;
+    if (!(e = check_positive("controller.posture.k_alpha", k_alpha)).ok()) return e;
+    if (!(e = check_positive("controller.posture.k_psi", k_psi)).ok()) return e;
+    if (!(e = check_positive("controller.posture.position_tolerance", position_tolerance)).ok()) return e;
+    return check_positive("controller.posture.heading_tolerance", heading_tolerance);
+  }
+};
+
+/// The polar coordinates of the posture law for driving direction d = ±1
+/// (−1: the mirrored robot, backwards): [ρ, α, ψ].
+template <class Scalar>
+Vec3<Scalar> posture_coordinates(const Vec3<Scalar>& e, Scalar d) noexcept {
+  const Scalar ex = d * e[0], ey = d * e[1];
+  const Scalar rho = std::sqrt(ex * ex + ey * ey);
+  const Scalar alpha = rho > Scalar(0) ? std::atan2(ey, ex) : Scalar(0);
+  return Vec3<Scalar>(rho, alpha, wrap_angle(alpha - e[2]));
+}
+
+/// V = ½(ρ² + α² + h ψ²) of the posture law.
+template <class Scalar>
+Scalar posture_lyapunov(const Vec3<Scalar>& polar, Scalar k_psi) noexcept {
+  return Scalar(0.5) * (polar[0] * polar[0] + polar[1] * polar[1] + k_psi * polar[2] * polar[2]);
+}
+
+/// Aicardi et al.'s law: [v_c, ω_c] towards the pose e_p describes, driving
+/// in direction d (+1 forwards, −1 backwards). Real-time safe.
+template <class Scalar>
+Vec2<Scalar> posture_law(const Vec3<Scalar>& e, Scalar d, const PostureGains<Scalar>& g) noexcept {
+  const Vec3<Scalar> p = posture_coordinates(e, d);
+  const Scalar rho = p[0], alpha = p[1], psi = p[2];
+  const Scalar s = std::sin(alpha), c = std::cos(alpha);
+  // sin α / α → 1 as α → 0 (and a pure turn when ρ = 0: α = 0, ψ = −e_θ).
+  const Scalar sinc = std::abs(alpha) > Scalar(1e-4) ? s / alpha : Scalar(1) - alpha * alpha / Scalar(6);
+  const Scalar v = g.k_rho * rho * c;
+  const Scalar omega = g.k_alpha * alpha + g.k_rho * sinc * c * (alpha + g.k_psi * psi);
+  return Vec2<Scalar>(d * v, omega);
+}
 
 /// Kanayama's Lyapunov function V = ½(e_x² + e_y²) + (1 − cos e_θ)/K_y.
 template <class Scalar>
@@ -61,7 +142,9 @@ template <class Scalar>
 Vec2<Scalar> kanayama_law(const Vec3<Scalar>& e, Scalar v_r, Scalar omega_r, const KanayamaGains<Scalar>& k) noexcept {
   Scalar s, c;
   sin_cos(e[2], s, c);  // e_θ is small while tracking: no libm call then
-  return Vec2<Scalar>(v_r * c + k.k_x * e[0], omega_r + v_r * (k.k_y * e[1] + k.k_theta * s));
+  // v_r (K_y e_y ± K_θ sin e_θ) = v_r K_y e_y + |v_r| K_θ sin e_θ; forwards the paper's expression exactly.
+  const Scalar heading = v_r < Scalar(0) ? -(k.k_theta * s) : k.k_theta * s;
+  return Vec2<Scalar>(v_r * c + k.k_x * e[0], omega_r + v_r * (k.k_y * e[1] + heading));
 }
 
 template <class Scalar>
@@ -72,17 +155,25 @@ struct KanayamaOutput {
   Vec2<Scalar> command_rate = Vec2<Scalar>::Zero(); ///< [v̇_c, ω̇_c] over this period (feed-forward)
 };
 
-/// The kinematic controller with its one piece of state: the last command,
-/// which the acceleration limit works from.
+/// The kinematic controller with its state: the last command and its rate,
+/// which the acceleration and jerk limits work from, and the posture law's
+/// mode while the reference is at rest.
 template <class Scalar>
 class KanayamaController {
  public:
-  explicit KanayamaController(const VelocityLimits<Scalar>& limits = {}) : limits_(limits) {
+  explicit KanayamaController(const VelocityLimits<Scalar>& limits = {}, const PostureGains<Scalar>& posture = {})
+      : limits_(limits), posture_(posture) {
     throw_if_invalid(limits.validate());
+    throw_if_invalid(posture.validate());
   }
 
-  /// Start the rate limiter from a known command (e.g. the measured velocity).
-  void reset(const Vec2<Scalar>& last_command = Vec2<Scalar>::Zero()) noexcept { last_ = last_command; }
+  /// Start the rate limiter from a known command (e.g. the measured velocity), at rest.
+  void reset(const Vec2<Scalar>& last_command = Vec2<Scalar>::Zero()) noexcept {
+    last_ = last_command;
+    rate_.setZero();
+    resting_ = false;
+    arrived_ = false;
+  }
 
   /// Bound v̇_c further to [lo, hi] (within ±accel_max), from the next step
   /// on: the traction and tipping limits of the moment (traction_limits.hpp).
@@ -108,12 +199,33 @@ class KanayamaController {
     if (!all_finite(error) || !is_finite(ref.v) || !is_finite(ref.omega) || !(gains.k_x > 0) || !(gains.k_y > 0) ||
         !(gains.k_theta > 0) || !is_finite(gains.k_x + gains.k_y + gains.k_theta))
       return hold(out, Status::fault_invalid_input);
-    const Vec2<Scalar> unlimited = kanayama_law(error, ref.v, ref.omega, gains);
+    Status status = Status::ok;
+    Vec2<Scalar> unlimited;
+    bool rest_now = resting_, arrived_now = arrived_;
+    Scalar direction_now = direction_;
+    if (ref.at_rest) {
+      status |= Status::posture;
+      if (!rest_now) {  // the rest begins: the direction with the smaller V, kept while it lasts
+        const Scalar vf = posture_lyapunov(posture_coordinates(error, Scalar(1)), posture_.k_psi);
+        const Scalar vb = posture_lyapunov(posture_coordinates(error, Scalar(-1)), posture_.k_psi);
+        direction_now = vb < vf ? Scalar(-1) : Scalar(1);
+        rest_now = true;
+        arrived_now = false;
+      }
+      const Scalar rho = std::sqrt(error[0] * error[0] + error[1] * error[1]);
+      const Scalar heading = std::abs(error[2]);
+      if (rho < posture_.position_tolerance && heading < posture_.heading_tolerance) arrived_now = true;
+      else if (rho > Scalar(2) * posture_.position_tolerance || heading > Scalar(2) * posture_.heading_tolerance)
+        arrived_now = false;
+      unlimited = arrived_now ? Vec2<Scalar>::Zero() : posture_law(error, direction_now, posture_);
+    } else {
+      rest_now = arrived_now = false;
+      unlimited = kanayama_law(error, ref.v, ref.omega, gains);
+    }
     // Finite but huge errors or gains can overflow (Inf, or Inf·0 = NaN).
     if (!all_finite(unlimited)) return hold(out, Status::fault_invalid_input);
     out.error = error;
     out.unlimited = unlimited;
-    Status status = Status::ok;
     Vec2<Scalar> c = out.unlimited;
     const Vec2<Scalar> max_speed(limits_.v_max, limits_.omega_max);
     const Vec2<Scalar> max_step(limits_.accel_max * dt, limits_.alpha_max * dt);
@@ -124,6 +236,7 @@ class KanayamaController {
       if (clipped != c[i]) status |= Status::command_limited;
       c[i] = clipped;
     }
+    if (limits_.jerk_limited()) status |= limit_jerk(c, unlimited, dt);
     if (accel_lo_ > -std::numeric_limits<Scalar>::infinity() || accel_hi_ < std::numeric_limits<Scalar>::infinity()) {
       // The physical range, never beyond the speed limit nor outward of the
       // symmetric one (a range that excludes the last command's own rate
@@ -137,11 +250,22 @@ class KanayamaController {
     out.command_rate = (c - last_) / dt;
     out.command = c;
     last_ = c;
+    rate_ = out.command_rate;
+    resting_ = rest_now;
+    arrived_ = arrived_now;
+    direction_ = direction_now;
     return status;
   }
 
   const VelocityLimits<Scalar>& limits() const noexcept { return limits_; }
+  const PostureGains<Scalar>& posture_gains() const noexcept { return posture_; }
   const Vec2<Scalar>& last_command() const noexcept { return last_; }
+  /// [v̇_c, ω̇_c] of the last step (what the jerk limit works from).
+  const Vec2<Scalar>& last_command_rate() const noexcept { return rate_; }
+  /// While the reference rests: the posture law's direction (+1 forwards, −1 backwards), else 0.
+  Scalar posture_direction() const noexcept { return resting_ ? direction_ : Scalar(0); }
+  /// While the reference rests: whether the goal tolerance has been reached.
+  bool arrived() const noexcept { return arrived_; }
 
  private:
   Status hold(KanayamaOutput<Scalar>& out, Status s) noexcept {
@@ -150,9 +274,48 @@ class KanayamaController {
     return s;
   }
 
+  // The jerk limit on top of the speed and acceleration limits, per axis:
+  // the rate r = (c − last)/dt moves by at most j dt a period, and towards
+  // the target u (c within the speed limit) it stays below the rate from
+  // which a jerk-limited stop lands on u (the unlimited command within the
+  // speed limit), r_stop(Δ) = min(j dt (√(¼ + 2Δ/(j dt²)) − ½), Δ/dt)
+  // (r = m j dt, then (m − 1) j dt, ..., covers j dt² m(m + 1)/2), so it never
+  // overshoots u nor the speed limit while u holds still. The speed and acceleration limits stay
+  // hard: should a changed target make them conflict, they win.
+  Status limit_jerk(Vec2<Scalar>& c, const Vec2<Scalar>& unlimited, Scalar dt) noexcept {
+    Status status = Status::ok;
+    const Vec2<Scalar> jerk(limits_.jerk_max, limits_.angular_jerk_max);
+    const Vec2<Scalar> max_speed(limits_.v_max, limits_.omega_max);
+    const Vec2<Scalar> max_rate(limits_.accel_max, limits_.alpha_max);
+    for (int i = 0; i < 2; ++i) {
+      if (!(jerk[i] < std::numeric_limits<Scalar>::infinity())) continue;
+      const Scalar jdt = jerk[i] * dt;
+      const auto stop_rate = [&](Scalar room) noexcept {
+        if (!(room > Scalar(0))) return Scalar(0);
+        return std::min(jdt * (std::sqrt(Scalar(0.25) + Scalar(2) * room / (jdt * dt)) - Scalar(0.5)), room / dt);
+      };
+      const Scalar target = std::min(std::max(unlimited[i], -max_speed[i]), max_speed[i]);
+      Scalar r = (target - last_[i]) / dt;
+      if (target >= last_[i]) r = std::min(r, stop_rate(target - last_[i]));
+      else r = std::max(r, -stop_rate(last_[i] - target));
+      r = std::min(r, stop_rate(max_speed[i] - last_[i]));
+      r = std::max(r, -stop_rate(max_speed[i] + last_[i]));
+      r = std::min(std::max(r, rate_[i] - jdt), rate_[i] + jdt);
+      r = std::min(std::max(r, -max_rate[i]), max_rate[i]);
+      const Scalar next = std::min(std::max(last_[i] + r * dt, -max_speed[i]), max_speed[i]);
+      if (next != c[i]) status |= Status::command_limited;
+      c[i] = next;
+    }
+    return status;
+  }
+
   VelocityLimits<Scalar> limits_;
+  PostureGains<Scalar> posture_;
   Vec2<Scalar> last_ = Vec2<Scalar>::Zero();
+  Vec2<Scalar> rate_ = Vec2<Scalar>::Zero();
   Scalar accel_lo_ = -std::numeric_limits<Scalar>::infinity(), accel_hi_ = std::numeric_limits<Scalar>::infinity();
+  Scalar direction_ = Scalar(1);
+  bool resting_ = false, arrived_ = false;
 };
 
 }  // namespace backstep

@@ -17,6 +17,7 @@
 #include "backstep/pose_filter.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
+#include "backstep/watchdog.hpp"
 
 namespace backstep {
 
@@ -44,6 +45,7 @@ struct TrajectoryConfig {
   // waypoints (inline, or read from a CSV by the loader)
   std::vector<Waypoint<double>> waypoints;
   WaypointTrajectory<double>::Interpolation interpolation = WaypointTrajectory<double>::Interpolation::cubic;
+  Motion motion = Motion::forward;  ///< waypoints: forward, reverse or autodetect (backwards between cusps)
 };
 
 /// The controller's configuration. `type` is one of controller_types().
@@ -64,6 +66,7 @@ struct ControllerConfig {
   NnComputedTorqueLoop<double> nn_computed_torque;  ///< network, tuning law and K_w of nn-computed-torque
   LatencyCompensation<double> latency_compensation;  ///< predict the pose over the measurement delay (any type)
   PoseFilterParams<double> pose_filter;              ///< complementary filter of the measured pose (any type)
+  double watchdog_timeout = std::numeric_limits<double>::infinity();  ///< [s] brake after this long without a valid measurement
 };
 
 /// The controller names the library knows, for help texts and errors.
@@ -135,11 +138,12 @@ std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
     case T::circular:
       return std::make_unique<CircularTrajectory<Scalar>>(detail::cast2<Scalar>(c.centre), Scalar(c.radius),
                                                           Scalar(c.speed), Scalar(c.start_angle), c.direction);
-    case T::rectangular: {
+    case T::rectangular: {  // a negative speed: the polygon driven backwards
       std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>> corners;
       for (const auto& p : c.corners) corners.push_back(p.cast<Scalar>());
-      return std::make_unique<WaypointTrajectory<Scalar>>(polygon_waypoints<Scalar>(corners, Scalar(c.speed), c.closed),
-                                                          WaypointTrajectory<Scalar>::Interpolation::linear);
+      return std::make_unique<WaypointTrajectory<Scalar>>(
+          polygon_waypoints<Scalar>(corners, Scalar(std::abs(c.speed)), c.closed),
+          WaypointTrajectory<Scalar>::Interpolation::linear, c.speed < 0 ? Motion::reverse : Motion::forward);
     }
     case T::waypoints: {
       std::vector<Waypoint<Scalar>> w;
@@ -147,7 +151,7 @@ std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
       const auto interp = c.interpolation == WaypointTrajectory<double>::Interpolation::linear
                               ? WaypointTrajectory<Scalar>::Interpolation::linear
                               : WaypointTrajectory<Scalar>::Interpolation::cubic;
-      return std::make_unique<WaypointTrajectory<Scalar>>(std::move(w), interp);
+      return std::make_unique<WaypointTrajectory<Scalar>>(std::move(w), interp, c.motion);
     }
   }
   return nullptr;
@@ -177,8 +181,10 @@ BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   const BacksteppingParams<double>& b = s.controller.backstepping;
   BacksteppingParams<Scalar> p;
   p.gains = {Scalar(b.gains.k_x), Scalar(b.gains.k_y), Scalar(b.gains.k_theta)};
-  p.limits = {Scalar(b.limits.v_max), Scalar(b.limits.omega_max), Scalar(b.limits.accel_max),
-              Scalar(b.limits.alpha_max)};
+  p.limits = {Scalar(b.limits.v_max),     Scalar(b.limits.omega_max), Scalar(b.limits.accel_max),
+              Scalar(b.limits.alpha_max), Scalar(b.limits.jerk_max),  Scalar(b.limits.angular_jerk_max)};
+  p.posture = {Scalar(b.posture.k_rho), Scalar(b.posture.k_alpha), Scalar(b.posture.k_psi),
+               Scalar(b.posture.position_tolerance), Scalar(b.posture.heading_tolerance)};
   p.wheel_pd.kp = detail::cast2<Scalar>(b.wheel_pd.kp);
   p.wheel_pd.kd = detail::cast2<Scalar>(b.wheel_pd.kd);
   p.wheel_pd.derivative_filter = Scalar(b.wheel_pd.derivative_filter);
@@ -261,14 +267,30 @@ template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s, const std::string& t);
 }  // namespace detail
 
+template <class Scalar>
+std::unique_ptr<Controller<Scalar>> make_compensated_controller(const ScenarioConfig& s, const std::string& type);
+
 /// The controller `type` names, built for this scenario (`type` overrides
 /// the scenario's own when not empty), wrapped, when configured, in a
-/// LatencyCompensatedController (controller.latency_compensation.delay) and
+/// LatencyCompensatedController (controller.latency_compensation.delay),
 /// around that a PoseFilteredController (controller.pose_filter): the
-/// measurement is filtered, then predicted over the delay. Throws
-/// std::invalid_argument for an unknown name.
+/// measurement is filtered, then predicted over the delay, and outermost a
+/// WatchdogController (controller.watchdog.timeout), which brakes when the
+/// measurements stop. Throws std::invalid_argument for an unknown name.
 template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, const std::string& type = "") {
+  std::unique_ptr<Controller<Scalar>> c = make_compensated_controller<Scalar>(s, type);
+  if (!(s.controller.watchdog_timeout < std::numeric_limits<double>::infinity())) return c;
+  WatchdogParams<Scalar> w;
+  w.timeout = Scalar(s.controller.watchdog_timeout);
+  w.deceleration << Scalar(s.controller.backstepping.limits.accel_max), Scalar(s.controller.backstepping.limits.alpha_max);
+  w.model = detail::cast_robot<Scalar>(s.robot);
+  w.torque_max = Scalar(s.controller.backstepping.wheel_pd.torque_max);
+  return std::make_unique<WatchdogController<Scalar>>(std::move(c), w);
+}
+
+template <class Scalar>
+std::unique_ptr<Controller<Scalar>> make_compensated_controller(const ScenarioConfig& s, const std::string& type) {
   std::unique_ptr<Controller<Scalar>> c = detail::make_bare_controller<Scalar>(s, type.empty() ? s.controller.type : type);
   const LatencyCompensation<double>& lc = s.controller.latency_compensation;
   if (lc.delay > 0) {

@@ -3,7 +3,9 @@
 //
 // A trajectory answers `sample(t)` with the reference pose q_r, v_r, ω_r and
 // their rates, analytic where the shape allows. θ_r = atan2(ẏ_r, ẋ_r),
-// v_r = |ṗ_r|, ω_r = (ẋ ÿ − ẏ ẍ)/(ẋ² + ẏ²). Sampling is real-time safe;
+// v_r = |ṗ_r|, ω_r = (ẋ ÿ − ẏ ẍ)/(ẋ² + ẏ²) driving forwards; backwards
+// θ_r is the robot's heading, opposite to the direction of travel:
+// θ_r = atan2(ẏ_r, ẋ_r) + π, v_r = −|ṗ_r| (ω_r unchanged). Sampling is real-time safe;
 // constructing a waypoint trajectory allocates (configure time only).
 #pragma once
 
@@ -21,6 +23,9 @@ struct ReferenceSample {
   Scalar omega = Scalar(0);                  ///< ω_r [rad/s]
   Scalar v_dot = Scalar(0);                  ///< v̇_r [m/s²]
   Scalar omega_dot = Scalar(0);              ///< ω̇_r [rad/s²]
+  /// The reference holds this pose (the end of a path, a stop), not just
+  /// passing through v_r = 0: the controllers stabilise the posture.
+  bool at_rest = false;
 };
 
 /// The common interface. Implementations are immutable after construction,
@@ -56,7 +61,8 @@ ReferenceSample<Scalar> sample_from_derivatives(Scalar x, Scalar y, Scalar dx, S
   return r;
 }
 
-/// Straight line from `start` with heading ψ at constant speed.
+/// Straight line from `start` with heading ψ at constant speed; a negative
+/// speed drives backwards (the robot faces ψ and travels towards ψ + π).
 template <class Scalar>
 class LinearTrajectory final : public Trajectory<Scalar> {
  public:
@@ -66,7 +72,7 @@ class LinearTrajectory final : public Trajectory<Scalar> {
     throw_if_invalid(check_finite("trajectory.start[0]", start[0]));
     throw_if_invalid(check_finite("trajectory.start[1]", start[1]));
     throw_if_invalid(check_finite("trajectory.heading", heading));
-    throw_if_invalid(check_positive("trajectory.speed", speed));
+    throw_if_invalid(check_nonzero("trajectory.speed", speed));
   }
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
     ReferenceSample<Scalar> r;
@@ -106,7 +112,9 @@ class SinusoidalTrajectory final : public Trajectory<Scalar> {
 };
 
 /// Circle of radius r about `centre` at constant speed, counter-clockwise
-/// (direction +1) or clockwise (−1), starting at polar angle φ0.
+/// (direction +1) or clockwise (−1), starting at polar angle φ0. A negative
+/// speed drives the same circle backwards: the robot faces the heading of
+/// `direction` and travels the other way round.
 template <class Scalar>
 class CircularTrajectory final : public Trajectory<Scalar> {
  public:
@@ -116,7 +124,7 @@ class CircularTrajectory final : public Trajectory<Scalar> {
     throw_if_invalid(check_finite("trajectory.centre[0]", centre[0]));
     throw_if_invalid(check_finite("trajectory.centre[1]", centre[1]));
     throw_if_invalid(check_positive("trajectory.radius", radius));
-    throw_if_invalid(check_positive("trajectory.speed", speed));
+    throw_if_invalid(check_nonzero("trajectory.speed", speed));
     throw_if_invalid(check_finite("trajectory.start_angle", start_angle));
   }
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
@@ -142,18 +150,30 @@ struct Waypoint {
   Scalar t, x, y;
 };
 
+/// Which way the robot faces along a waypoint path (trajectory.motion).
+enum class Motion : std::uint8_t {
+  forward,  ///< every segment forwards (the paper's)
+  reverse,  ///< every segment backwards
+  /// forwards first, and the direction flips at every cusp (a waypoint where
+  /// the direction of travel turns by more than 90°), so the heading stays
+  /// continuous; a cubic path comes to rest at a cusp (zero tangent there)
+  autodetect,
+};
+
 /// Through timed waypoints, either piecewise linear (constant speed per
 /// segment, heading jumps at the corners, ω_r = 0: the paper's rectangle) or
 /// a C¹ cubic Hermite spline with Catmull–Rom tangents (analytic v_r, ω_r).
 /// Before the first and after the last time the reference rests at the end
-/// point with the heading it arrived with.
+/// point with the heading it arrived with (at_rest, after the last; also
+/// between two waypoints at the same place, where the tangents are zero).
 template <class Scalar>
 class WaypointTrajectory final : public Trajectory<Scalar> {
  public:
   enum class Interpolation { linear, cubic };
 
-  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation)
-      : pts_(std::move(points)), interp_(interpolation) {
+  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation,
+                     Motion motion = Motion::forward)
+      : pts_(std::move(points)), interp_(interpolation), motion_(motion) {
     if (pts_.size() < 2)
       throw_if_invalid({"trajectory.waypoints", double(pts_.size()), "at least 2 waypoints"});
     for (std::size_t i = 0; i < pts_.size(); ++i) {
@@ -170,24 +190,43 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
       const Scalar dt = pts_[b].t - pts_[a].t;
       tangents_[i] = Vec2<Scalar>((pts_[b].x - pts_[a].x) / dt, (pts_[b].y - pts_[a].y) / dt);
     }
+    // Direction per segment, and zero tangents where the path stops: at a
+    // cusp (autodetect) and at both ends of a hold (a zero-length segment).
+    reverse_.assign(n - 1, static_cast<unsigned char>(0));
+    bool driving_backwards = motion_ == Motion::reverse;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      if (segment_length2(i) == Scalar(0)) {
+        tangents_[i].setZero();
+        tangents_[i + 1].setZero();
+      } else if (motion_ == Motion::autodetect && i > 0 && is_cusp(i)) {
+        driving_backwards = !driving_backwards;
+        tangents_[i].setZero();
+      }
+      reverse_[i] = static_cast<unsigned char>(driving_backwards ? 1 : 0);
+    }
     // The heading held at rest before the start and after the end.
-    start_heading_ = segment_heading(0, Scalar(0));
-    end_heading_ = segment_heading(n - 2, Scalar(0));
+    start_heading_ = facing(0, segment_heading(0, Scalar(0)));
+    end_heading_ = facing(n - 2, segment_heading(n - 2, Scalar(0)));
   }
 
   /// The duration the waypoints span.
   Scalar start_time() const noexcept { return pts_.front().t; }
   Scalar end_time() const noexcept { return pts_.back().t; }
   const std::vector<Waypoint<Scalar>>& waypoints() const noexcept { return pts_; }
+  Motion motion() const noexcept { return motion_; }
+  /// Whether segment i (from waypoint i to i + 1) is driven backwards.
+  bool reversed(std::size_t i) const noexcept { return i < reverse_.size() && reverse_[i] != 0; }
 
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
     ReferenceSample<Scalar> r;
     if (!(t > pts_.front().t)) {
       r.pose << pts_.front().x, pts_.front().y, start_heading_;
+      r.at_rest = t < pts_.front().t;  // at the start time itself it departs
       return r;
     }
     if (!(t < pts_.back().t)) {
       r.pose << pts_.back().x, pts_.back().y, end_heading_;
+      r.at_rest = true;
       return r;
     }
     // Binary search for the segment [t_i, t_{i+1}) holding t.
@@ -198,11 +237,16 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     const Waypoint<Scalar>& p1 = pts_[i + 1];
     const Scalar h = p1.t - p0.t;
     const Scalar s = (t - p0.t) / h;
+    if (segment_length2(i) == Scalar(0)) {  // a hold
+      r.pose << p0.x, p0.y, facing(i, segment_heading(i, Scalar(0)));
+      r.at_rest = true;
+      return r;
+    }
     if (interp_ == Interpolation::linear) {
       const Scalar dx = (p1.x - p0.x) / h, dy = (p1.y - p0.y) / h;
       r.pose << p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), segment_heading(i, Scalar(0));
       r.v = std::sqrt(dx * dx + dy * dy);
-      return r;
+      return reverse_[i] ? backwards(r) : r;
     }
     // Cubic Hermite on s ∈ [0, 1] with tangents scaled by h.
     const Vec2<Scalar> P0(p0.x, p0.y), P1(p1.x, p1.y);
@@ -215,11 +259,37 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     const Vec2<Scalar> d2 =
         ((12 * s - 6) * P0 + (6 * s - 4) * M0 + (-12 * s + 6) * P1 + (6 * s - 2) * M1) / (h * h);
     const Vec2<Scalar> d3 = (12 * P0 + 6 * M0 - 12 * P1 + 6 * M1) / (h * h * h);
-    return sample_from_derivatives(pos[0], pos[1], d1[0], d1[1], d2[0], d2[1], d3[0], d3[1],
-                                   segment_heading(i, Scalar(0)));
+    r = sample_from_derivatives(pos[0], pos[1], d1[0], d1[1], d2[0], d2[1], d3[0], d3[1],
+                                segment_heading(i, Scalar(0)));
+    return reverse_[i] ? backwards(r) : r;
   }
 
  private:
+  // The same motion seen by a robot that drives it backwards.
+  static ReferenceSample<Scalar> backwards(ReferenceSample<Scalar> r) noexcept {
+    r.pose[2] = wrap_angle(r.pose[2] + Scalar(EIGEN_PI));
+    r.v = -r.v;
+    r.v_dot = -r.v_dot;
+    return r;
+  }
+  Scalar facing(std::size_t i, Scalar travel_heading) const noexcept {
+    return reverse_[i] ? wrap_angle(travel_heading + Scalar(EIGEN_PI)) : travel_heading;
+  }
+  Scalar segment_length2(std::size_t i) const noexcept {
+    const Scalar dx = pts_[i + 1].x - pts_[i].x, dy = pts_[i + 1].y - pts_[i].y;
+    return dx * dx + dy * dy;
+  }
+  // Waypoint i is a cusp when the travel direction into it (the last
+  // non-zero segment before) and out of it turn by more than 90°.
+  bool is_cusp(std::size_t i) const noexcept {
+    const Scalar dx = pts_[i + 1].x - pts_[i].x, dy = pts_[i + 1].y - pts_[i].y;
+    for (std::size_t k = i; k-- > 0;) {
+      const Scalar px = pts_[k + 1].x - pts_[k].x, py = pts_[k + 1].y - pts_[k].y;
+      if (px != Scalar(0) || py != Scalar(0)) return px * dx + py * dy < Scalar(0);
+    }
+    return false;
+  }
+
   // Heading of segment i; a zero-length segment inherits its predecessor's.
   Scalar segment_heading(std::size_t i, Scalar fallback) const noexcept {
     for (std::size_t k = i + 1; k-- > 0;) {
@@ -232,6 +302,8 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
   std::vector<Waypoint<Scalar>> pts_;
   std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>> tangents_;
   Interpolation interp_;
+  Motion motion_;
+  std::vector<unsigned char> reverse_;  ///< per segment: driven backwards
   Scalar start_heading_ = Scalar(0), end_heading_ = Scalar(0);
 };
 

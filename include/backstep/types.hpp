@@ -35,24 +35,27 @@ template <class Scalar> using Mat23 = Eigen::Matrix<Scalar, 2, 3>;
 
 /// Outcome of one real-time step. Values are bit flags so a step can report
 /// several conditions at once (a saturated torque during a limited command).
-/// Anything at or above `fault_invalid_input` means the output is the safe
+/// With `fault_invalid_input` or `fault_invalid_dt` set the output is the safe
 /// fallback (zero torque, state unchanged), not a computed command.
-enum class Status : std::uint8_t {
+enum class Status : std::uint16_t {
   ok = 0,
-  command_limited = 1u << 0,   ///< a velocity or acceleration limit clipped v_c or ω_c
+  command_limited = 1u << 0,   ///< a velocity, acceleration or jerk limit clipped v_c or ω_c
   torque_saturated = 1u << 1,  ///< at least one wheel torque hit its limit
   gains_clipped = 1u << 2,     ///< gain projection hit K_min or K_max
   traction_limited = 1u << 3,  ///< the summed torque (or v̇_c) was clipped to the traction and tipping limits
+  watchdog_braking = 1u << 4,  ///< no valid measurement for controller.watchdog.timeout: braking to rest open loop
+  watchdog_holding = 1u << 5,  ///< the same, and the brake has brought the estimate to rest: zero wheel speed held
   fault_invalid_input = 1u << 6,  ///< NaN/Inf in a measurement, reference or parameter
   fault_invalid_dt = 1u << 7,     ///< dt was zero, negative or not finite
+  posture = 1u << 8,              ///< the reference is at rest: the posture-stabilising law ran (kanayama.hpp)
 };
 
 constexpr Status operator|(Status a, Status b) noexcept {
-  return static_cast<Status>(static_cast<std::uint8_t>(a) | static_cast<std::uint8_t>(b));
+  return static_cast<Status>(static_cast<std::uint16_t>(a) | static_cast<std::uint16_t>(b));
 }
 constexpr Status& operator|=(Status& a, Status b) noexcept { return a = a | b; }
 constexpr bool has(Status s, Status flag) noexcept {
-  return (static_cast<std::uint8_t>(s) & static_cast<std::uint8_t>(flag)) != 0;
+  return (static_cast<std::uint16_t>(s) & static_cast<std::uint16_t>(flag)) != 0;
 }
 /// True when the step produced its safe fallback instead of a command.
 constexpr bool is_fault(Status s) noexcept {
@@ -145,6 +148,11 @@ template <class Scalar>
 inline ParamError check_nonnegative(const char* key, Scalar v) noexcept {
   return (std::isfinite(v) && v >= Scalar(0)) ? ParamError{}
                                               : ParamError{key, double(v), "a finite value >= 0"};
+}
+template <class Scalar>
+inline ParamError check_nonzero(const char* key, Scalar v) noexcept {
+  return (std::isfinite(v) && v != Scalar(0)) ? ParamError{}
+                                              : ParamError{key, double(v), "a finite value != 0 (negative: backwards)"};
 }
 template <class Scalar>
 inline ParamError check_finite(const char* key, Scalar v) noexcept {

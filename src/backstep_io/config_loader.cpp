@@ -287,6 +287,7 @@ const Check kPositiveOrInf{[](double v) { return v > 0; }, "> 0 or .inf (no limi
 const Check kSubsteps{[](double v) { return v >= 1 && v <= 10000; }, "in [1, 10000]"};
 const Check kUnitInterval{[](double v) { return v >= 0 && v <= 1; }, "in [0, 1]"};
 const Check kNotNan{[](double v) { return !std::isnan(v); }, "a number or .inf (not .nan)"};
+const Check kNonZero{[](double v) { return std::isfinite(v) && v != 0; }, "!= 0 (negative: backwards)"};
 const Check kDirection{[](double v) { return v == 1 || v == -1; }, "+1 (counter-clockwise) or -1 (clockwise)"};
 
 std::string unit_suffix(const std::string& unit) { return unit.empty() ? "" : " [" + unit + "]"; }
@@ -609,7 +610,8 @@ std::vector<Key> build_key_table() {
       number("trajectory.heading", "rad", kFinite, "direction of travel",
              [](State& s) -> double& { return s.cfg.trajectory.heading; })
           .only_when(traj, {"linear"}),
-      number("trajectory.speed", "m/s", kPositive, "reference speed along the path",
+      number("trajectory.speed", "m/s", kNonZero,
+             "reference speed along the path; negative: driven backwards (the robot faces the heading, travels away)",
              [](State& s) -> double& { return s.cfg.trajectory.speed; })
           .only_when(traj, {"linear", "rectangular", "circular"}),
       number("trajectory.forward_speed", "m/s", kPositive, "u in x_r = x0 + u t",
@@ -671,6 +673,16 @@ std::vector<Key> build_key_table() {
                s.cfg.trajectory.interpolation = v == "linear" ? Interp::linear : Interp::cubic;
              },
              "cubic")
+          .only_when(traj, {"waypoints"}),
+      choice("trajectory.motion", {"forward", "reverse", "auto"},
+             "which way the robot faces: forward, reverse, or auto (backwards between cusps, where the direction "
+             "of travel turns by more than 90 degrees: the heading stays continuous and a cubic path stops there)",
+             [](State& s, const std::string& v) {
+               s.cfg.trajectory.motion = v == "forward" ? Motion::forward
+                                         : v == "reverse" ? Motion::reverse
+                                                          : Motion::autodetect;
+             },
+             "forward")
           .only_when(traj, {"waypoints"}),
 
       // plant.robot.* appended below
@@ -751,6 +763,27 @@ std::vector<Key> build_key_table() {
              [](State& s) -> double& { return s.cfg.controller.backstepping.limits.accel_max; }),
       number("controller.limits.alpha_max", "rad/s^2", kPositiveOrInf, "|domega_c/dt| limit",
              [](State& s) -> double& { return s.cfg.controller.backstepping.limits.alpha_max; }),
+      number("controller.limits.jerk_max", "m/s^3", kPositiveOrInf, "|d^2v_c/dt^2| limit (.inf: none)",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.limits.jerk_max; }),
+      number("controller.limits.angular_jerk_max", "rad/s^3", kPositiveOrInf, "|d^2omega_c/dt^2| limit (.inf: none)",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.limits.angular_jerk_max; }),
+      number("controller.posture.k_rho", "1/s", kPositive,
+             "k_rho of the posture law at rest (Aicardi et al. 1995): v_c = k_rho rho cos alpha",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.posture.k_rho; }),
+      number("controller.posture.k_alpha", "1/s", kPositive, "k_alpha of the posture law: turning towards the goal",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.posture.k_alpha; }),
+      number("controller.posture.k_psi", "", kPositive, "h of the posture law: weight of the approach direction psi",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.posture.k_psi; }),
+      number("controller.posture.position_tolerance", "m", kPositive,
+             "at rest, the goal is reached within this distance (and the heading tolerance): zero command until "
+             "the error leaves twice the tolerance",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.posture.position_tolerance; }),
+      number("controller.posture.heading_tolerance", "rad", kPositive, "heading part of the goal tolerance",
+             [](State& s) -> double& { return s.cfg.controller.backstepping.posture.heading_tolerance; }),
+      number("controller.watchdog.timeout", "s", kPositiveOrInf,
+             "with no valid measurement for this long, brake to rest at accel_max and alpha_max, then hold; "
+             ".inf = off (a missing measurement gives zero torque)",
+             [](State& s) -> double& { return s.cfg.controller.watchdog_timeout; }),
       number("controller.latency_compensation.delay", "s", kNonNegative,
              "predict the measured pose this far forward from the controller's own commands (set it to "
              "sensors.delay); 0 = off",

@@ -1,0 +1,128 @@
+// Floor 4: a watchdog that brakes. Wraps any controller; while measurements
+// arrive it only passes them through. When none that the controller could
+// use has arrived for `timeout` seconds (a missing measurement, NaN, or a
+// step the controller faulted on), the robot is decelerated to rest at the
+// acceleration limits [accel_max, alpha_max] from the last valid velocity,
+// open loop through the nominal model's inverse dynamics
+//     τ = B̄⁻¹ [ M̄ a + ω̂ N η̂ + F̄ η̂ ],   a = −sign(η̂) min(|η̂|/dt, a_max)
+// (the estimate η̂ follows the braking profile), then zero torque is held:
+// with the estimate at rest, zero wheel speed is what the robot does.
+// Shorter gaps keep today's behaviour: the wrapped controller's fault,
+// zero torque (the robot coasts). When a valid measurement returns, the
+// wrapped controller restarts from it (reset: its rate limiter starts at
+// the measured velocity; adapted gains and weights restart too) and tracks.
+// Status: watchdog_braking while braking, watchdog_holding once at rest;
+// neither is a fault (the torque is a computed one). Real-time safe.
+#pragma once
+
+#include <memory>
+
+#include "backstep/controller.hpp"
+#include "backstep/dynamics.hpp"
+#include "backstep/wheel_pd.hpp"
+
+namespace backstep {
+
+template <class Scalar>
+struct WatchdogParams {
+  Scalar timeout = std::numeric_limits<Scalar>::infinity();  ///< [s] without a valid measurement; .inf = off
+  Vec2<Scalar> deceleration = Vec2<Scalar>(Scalar(5), Scalar(30));  ///< [m/s², rad/s²]: the acceleration limits
+  RobotParams<Scalar> model;       ///< the nominal robot the braking torque is computed for
+  Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m]
+
+  bool enabled() const noexcept { return timeout < std::numeric_limits<Scalar>::infinity(); }
+
+  ParamError validate() const noexcept {
+    if (!(timeout > Scalar(0))) return {"controller.watchdog.timeout", double(timeout), "> 0 [s] (or .inf: off)"};
+    ParamError e;
+    if (!(e = check_positive("controller.limits.accel_max", deceleration[0])).ok()) return e;
+    if (!(e = check_positive("controller.limits.alpha_max", deceleration[1])).ok()) return e;
+    if (!(e = model.validate()).ok()) return e;
+    return check_positive("controller.wheel_pd.torque_max", torque_max);
+  }
+};
+
+template <class Scalar>
+class WatchdogController final : public Controller<Scalar> {
+ public:
+  enum class Mode : std::uint8_t { tracking, braking, holding };
+
+  WatchdogController(std::unique_ptr<Controller<Scalar>> inner, const WatchdogParams<Scalar>& p)
+      : inner_(std::move(inner)), p_((throw_if_invalid(p.validate()), p)) {
+    const ReducedDynamics<Scalar> model(p.model, WheelFriction<Scalar>{});
+    M_ = model.mass_matrix();
+    N_ = model.coriolis_factor();
+    F_ = model.friction_matrix();
+    B_inv_ = model.input_matrix().inverse();
+  }
+
+  Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
+              ControlOutput<Scalar>& out) noexcept override {
+    if (!valid_dt(dt)) return inner_->step(ref, measured, dt, out);
+    if (all_finite(measured)) {
+      if (mode_ != Mode::tracking) {
+        inner_->reset(measured);
+        mode_ = Mode::tracking;
+      }
+      const Status s = inner_->step(ref, measured, dt, out);
+      if (!is_fault(s)) {
+        since_valid_ = Scalar(0);
+        estimate_ = measured.template tail<2>();
+        return s;
+      }
+      return missing(dt, out, s);
+    }
+    return missing(dt, out, inner_->step(ref, measured, dt, out));
+  }
+
+  void reset(const PlantState<Scalar>& measured) noexcept override {
+    inner_->reset(measured);
+    mode_ = Mode::tracking;
+    since_valid_ = Scalar(0);
+    estimate_ = all_finite(measured) ? Vec2<Scalar>(measured.template tail<2>()) : Vec2<Scalar>::Zero();
+  }
+  const char* name() const noexcept override { return inner_->name(); }
+
+  Mode mode() const noexcept { return mode_; }
+  /// The velocity estimate [v̂, ω̂] the brake works from.
+  const Vec2<Scalar>& estimate() const noexcept { return estimate_; }
+  const WatchdogParams<Scalar>& params() const noexcept { return p_; }
+  const Controller<Scalar>& inner() const noexcept { return *inner_; }
+  Controller<Scalar>& inner() noexcept { return *inner_; }
+
+ private:
+  // A period without a usable measurement; `faulted` is the wrapped controller's status.
+  Status missing(Scalar dt, ControlOutput<Scalar>& out, Status faulted) noexcept {
+    since_valid_ += dt;
+    if (mode_ == Mode::tracking && !(since_valid_ + dt * Scalar(1e-6) >= p_.timeout)) return faulted;
+    if (mode_ == Mode::tracking) mode_ = Mode::braking;
+    out.velocity_error.setZero();
+    if (mode_ == Mode::holding) {
+      out.torque.setZero();
+      out.command.setZero();
+      return Status::watchdog_holding;
+    }
+    const Vec2<Scalar> eta = estimate_;
+    Vec2<Scalar> a;
+    for (int i = 0; i < 2; ++i) {
+      const Scalar change = std::min(std::abs(eta[i]), p_.deceleration[i] * dt);
+      a[i] = eta[i] > Scalar(0) ? -change / dt : change / dt;
+      estimate_[i] = eta[i] > Scalar(0) ? eta[i] - change : eta[i] + change;
+    }
+    const Vec2<Scalar> tau = B_inv_ * (M_ * a + (eta[1] * N_ + F_) * eta);
+    bool saturated = false;
+    out.torque = all_finite(tau) ? saturate_torque(tau, p_.torque_max, true, &saturated) : Vec2<Scalar>::Zero();
+    out.command = estimate_;
+    if (estimate_[0] == Scalar(0) && estimate_[1] == Scalar(0)) mode_ = Mode::holding;
+    return saturated ? Status::watchdog_braking | Status::torque_saturated : Status::watchdog_braking;
+  }
+
+  std::unique_ptr<Controller<Scalar>> inner_;
+  WatchdogParams<Scalar> p_;
+  Mat2<Scalar> M_, N_, F_, B_inv_;
+  Mode mode_ = Mode::tracking;
+  Scalar since_valid_ = Scalar(0);
+  Vec2<Scalar> estimate_ = Vec2<Scalar>::Zero();
+};
+
+}  // namespace backstep
