@@ -248,6 +248,9 @@ void bind_gain_tuner(py::module_& m) {
                                        "dv_c/dgains of a command a limit clipped: zero or the secant's share.",
                                        {{"zero", LimitedCommandSensitivity::zero},
                                         {"secant", LimitedCommandSensitivity::secant}});
+  bind_enum<StepNormalisation>(m, "StepNormalisation", false,
+                               "How the gain tuner scales its step: none (the paper's) or cost.",
+                               {{"none", StepNormalisation::none}, {"cost", StepNormalisation::cost}});
   using P = GainTunerParams<S>;
   py::class_<P>(m, "GainTunerParams", "Online gradient-descent tuning of Kanayama's gains (controller.adaptive).")
       .def(py::init<>())
@@ -259,6 +262,8 @@ void bind_gain_tuner(py::module_& m) {
       .def_readwrite("gradient", &P::gradient)
       .def_readwrite("limited_command", &P::limited_command, "LimitedCommandSensitivity of a clipped command")
       .def_readwrite("gradient_scale", &P::gradient_scale)
+      .def_readwrite("normalisation", &P::normalisation, "StepNormalisation of the gradient step")
+      .def_readwrite("normalisation_scale", &P::normalisation_scale, "eps [m] of the cost normalisation")
       .def_readwrite("leakage", &P::leakage, "sigma [1/s]")
       .def_readwrite("min_damping", &P::min_damping, "zeta_min")
       .def_readwrite("dead_zone", &P::dead_zone, "[delta_pos m, delta_theta rad] of the dead zone against noise (0: off)")

@@ -21,6 +21,15 @@
 // ρ = ‖(e_pos/δ_pos, e_θ/δ_θ)‖, s = max(0, 1 − 1/ρ), so errors the size of
 // the noise move nothing and large ones adapt at the full rate, with no
 // jump at the zone's edge (off when δ = 0).
+//
+// With `normalisation: cost` the gradient is computed with G scaled to the
+// size of the kinematic one (‖G‖_F = √2 T: only G's direction counts, so a
+// network whose G is a fraction of the plant's needs no rates of its own)
+// and divided by ε² + e_x² + e_y² + (ℓ e_θ)² (ℓ = 1 m): ∂J/∂α grows with
+// the square of the error, so without this the adaptation is ten times
+// slower from a 0.3 m offset than from a 1 m one, and a rate tuned on one
+// set of paths suits no other. ε (normalisation_scale) is the error below
+// which the step shrinks again (with the error's square).
 #pragma once
 
 #include "backstep/kanayama.hpp"
@@ -38,6 +47,12 @@ enum class LimitedCommandSensitivity : std::uint8_t {
   secant,  ///< the unlimited row times (c − c_last)/(c_unlimited − c_last) ∈ [0, 1], the share of the
            ///< change the limit let through: noise that makes a rate limit chatter then does not starve
            ///< the adaptation (with pose noise 5 mm it tripled the clipped periods of the circle's start)
+};
+
+/// How the gradient step is scaled (the file comment).
+enum class StepNormalisation : std::uint8_t {
+  none,  ///< ΔK = −η ∂J/∂K (the paper's; the default)
+  cost,  ///< ΔK = −η ∂J/∂K(Ĝ) / (ε² + ‖e‖²), Ĝ = G √2 T / ‖G‖_F: one rate for every path and either G
 };
 
 template <class Scalar>
@@ -68,6 +83,9 @@ struct GainTunerParams {
   Vec2<Scalar> dead_zone = Vec2<Scalar>::Zero();
   /// What a clipped command contributes to ∂v_c/∂α (adaptive_controller.hpp).
   LimitedCommandSensitivity limited_command = LimitedCommandSensitivity::zero;
+  StepNormalisation normalisation = StepNormalisation::none;
+  /// ε [m] of the cost normalisation.
+  Scalar normalisation_scale = Scalar(0.05);
 
   ParamError validate() const noexcept {
     ParamError e;
@@ -91,6 +109,7 @@ struct GainTunerParams {
     if (min_damping > Scalar(5)) return {"controller.adaptive.min_damping", double(min_damping), "in [0, 5]"};
     if (!(e = check_nonnegative("controller.adaptive.dead_zone[0]", dead_zone[0])).ok()) return e;
     if (!(e = check_nonnegative("controller.adaptive.dead_zone[1]", dead_zone[1])).ok()) return e;
+    if (!(e = check_positive("controller.adaptive.normalisation_scale", normalisation_scale)).ok()) return e;
     return check_nonnegative("controller.adaptive.leakage", leakage);
   }
 };
@@ -172,7 +191,19 @@ class GainTuner {
   Status step(const Vec3<Scalar>& error, const Mat32<Scalar>& G, const Mat23<Scalar>& dvc_dalpha, Scalar dt) noexcept {
     if (!valid_dt(dt)) return Status::fault_invalid_dt;
     if (!all_finite(error) || !all_finite(G) || !all_finite(dvc_dalpha)) return Status::fault_invalid_input;
-    Vec3<Scalar> g = cost_gradient(error, G, dvc_dalpha, p_.cost_weights, p_.gradient);
+    Vec3<Scalar> g;
+    if (p_.normalisation == StepNormalisation::cost) {
+      // Ĝ of the file comment; a G far smaller than the kinematic one (a
+      // network that has not learnt yet) is scaled by at most 100.
+      const Scalar reference = std::sqrt(Scalar(2)) * dt;
+      const Scalar size = std::max(G.norm(), Scalar(0.01) * reference);
+      const Scalar e2 = error.squaredNorm();
+      const Scalar eps = p_.normalisation_scale;
+      g = cost_gradient(error, Mat32<Scalar>(G * (reference / size)), dvc_dalpha, p_.cost_weights, p_.gradient) /
+          (eps * eps + e2);
+    } else {
+      g = cost_gradient(error, G, dvc_dalpha, p_.cost_weights, p_.gradient);
+    }
     if (!all_finite(g)) return Status::fault_invalid_input;
     gradient_ = g;
     if (p_.gradient_scale > Scalar(0)) g /= (Scalar(1) + g.norm() / p_.gradient_scale);

@@ -205,6 +205,8 @@ GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   p.min_damping = Scalar(a.min_damping);
   p.dead_zone = a.dead_zone.cast<Scalar>();
   p.limited_command = a.limited_command;
+  p.normalisation = a.normalisation;
+  p.normalisation_scale = Scalar(a.normalisation_scale);
   return p;
 }
 

@@ -849,6 +849,16 @@ std::vector<Key> build_key_table() {
                    v == "secant" ? LimitedCommandSensitivity::secant : LimitedCommandSensitivity::zero;
              },
              "zero"),
+      choice("controller.adaptive.normalisation", {"none", "cost"},
+             "scaling of the gradient step: none (the paper's) or cost (G scaled to the kinematic one's size, the "
+             "gradient divided by eps^2 + |e|^2: one learning rate for every path and both adaptive controllers)",
+             [](State& s, const std::string& v) {
+               s.cfg.controller.adaptive.normalisation = v == "cost" ? StepNormalisation::cost : StepNormalisation::none;
+             },
+             "none"),
+      number("controller.adaptive.normalisation_scale", "m", kPositive,
+             "eps of the cost normalisation: below this error the step shrinks with the error's square",
+             [](State& s) -> double& { return s.cfg.controller.adaptive.normalisation_scale; }),
       number("controller.adaptive.min_damping", "", kNonNegative,
              "zeta_min: keep k_theta >= 2 zeta_min sqrt(k_y) (lateral mode damped); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.min_damping; }),

@@ -9,7 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -736,6 +736,15 @@ class LimitedCommandSensitivity(enum.Enum):
     @classmethod
     def __new__(cls, value):
         ...
+class StepNormalisation(enum.Enum):
+    """
+    How the gain tuner scales its step: none (the paper's) or cost.
+    """
+    cost: typing.ClassVar[StepNormalisation]
+    none: typing.ClassVar[StepNormalisation]
+    @classmethod
+    def __new__(cls, value):
+        ...
 class GainTunerParams:
     """
     Online gradient-descent tuning of Kanayama's gains (controller.adaptive).
@@ -818,6 +827,22 @@ class GainTunerParams:
         """
     @min_damping.setter
     def min_damping(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def normalisation(self) -> StepNormalisation:
+        """
+        StepNormalisation of the gradient step
+        """
+    @normalisation.setter
+    def normalisation(self, arg0: StepNormalisation) -> None:
+        ...
+    @property
+    def normalisation_scale(self) -> float:
+        """
+        eps [m] of the cost normalisation
+        """
+    @normalisation_scale.setter
+    def normalisation_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class GainTuner:
     """

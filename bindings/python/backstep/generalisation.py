@@ -22,11 +22,22 @@ import os
 import re
 from typing import Any, Dict, List, Optional, Sequence
 
-__all__ = ["CONTROLLERS", "GAIN_SETS", "PAPER_SCENARIOS", "benchmark_scenarios", "run_study", "write_report"]
+__all__ = ["CONTROLLERS", "GAIN_SETS", "NORMALISED", "PAPER_SCENARIOS", "VARIANTS", "benchmark_scenarios", "cuts",
+           "run_study", "write_report"]
 
 CONTROLLERS = ("fixed", "adaptive-exact", "adaptive-nn")
 GAIN_SETS = {"paper": {}, "detuned": {"controller.gains.k_y": 5.0, "controller.gains.k_theta": 2.0}}
 PAPER_SCENARIOS = ("linear", "sinusoidal", "rectangular", "circular")
+
+#: The normalised step (gain_tuner.hpp, controller.adaptive.normalisation:
+#: cost): G scaled to the kinematic one's size, the gradient divided by
+#: eps^2 + |e|^2. One set of rates for both adaptive controllers and every path.
+NORMALISED = {"controller.adaptive.normalisation": "cost", "controller.adaptive.normalisation_scale": 0.5,
+              "controller.adaptive.learning_rate.k_y": 500.0, "controller.adaptive.learning_rate.k_theta": 10.0,
+              "controller.adaptive_nn.learning_rate.k_y": 500.0, "controller.adaptive_nn.learning_rate.k_theta": 10.0}
+
+#: The tuner's settings the study compares: today's defaults and the normalised step.
+VARIANTS = {"default": {}, "normalised": NORMALISED}
 
 
 def _family(path: str) -> Dict[str, Any]:
@@ -57,20 +68,23 @@ def benchmark_scenarios(config_dir: str = "config") -> List[Dict[str, Any]]:
 
 
 def run_study(config_dir: str = "config", scenarios: Optional[Sequence[Dict[str, Any]]] = None,
-              overrides: Optional[Dict[str, Any]] = None, echo=None) -> List[Dict[str, Any]]:
-    """One dict per scenario x gain set x controller: IAE, the final gains, faults."""
+              variants: Optional[Dict[str, Dict[str, Any]]] = None, echo=None) -> List[Dict[str, Any]]:
+    """One dict per scenario x gain set x (fixed, and each variant x adaptive controller):
+    IAE, the final gains, faults. fixed reads none of the tuner's keys: it runs once."""
     import numpy as np
 
     from .simulate import simulate
 
+    variants = VARIANTS if variants is None else variants
+    runs = [("fixed", None, {})] + [(c, v, o) for v, o in variants.items() for c in CONTROLLERS if c != "fixed"]
     rows = []
     for sc in scenarios if scenarios is not None else benchmark_scenarios(config_dir):
         for gains, gain_overrides in GAIN_SETS.items():
-            for controller in CONTROLLERS:
-                r = simulate(sc["path"], controller, {**gain_overrides, **(overrides or {})})
+            for controller, variant, tuner in runs:
+                r = simulate(sc["path"], controller, {**gain_overrides, **tuner})
                 log = r.log
                 rows.append({"scenario": sc["name"], "family": sc["family"], "held_out": sc["held_out"],
-                             "gains": gains, "controller": controller,
+                             "gains": gains, "controller": controller, "variant": variant,
                              "iae": r.metrics["position_iae_m_s"], "faults": r.faults,
                              "finite": bool(np.isfinite(log["tau_r"]).all() and np.isfinite(log["tau_l"]).all()),
                              "final_gains": [float(log["k_x"][-1]), float(log["k_y"][-1]),
@@ -81,13 +95,14 @@ def run_study(config_dir: str = "config", scenarios: Optional[Sequence[Dict[str,
 
 
 def cuts(rows: List[Dict[str, Any]]) -> Dict[tuple, float]:
-    """(scenario, gains, controller) -> 1 - IAE / IAE_fixed."""
-    by = {(r["scenario"], r["gains"], r["controller"]): r for r in rows}
-    out = {}
-    for (scenario, gains, controller), r in by.items():
-        if controller != "fixed":
-            out[(scenario, gains, controller)] = 1 - r["iae"] / by[(scenario, gains, "fixed")]["iae"]
-    return out
+    """(scenario, gains, variant, controller) -> 1 - IAE / IAE_fixed."""
+    fixed = {(r["scenario"], r["gains"]): r["iae"] for r in rows if r["controller"] == "fixed"}
+    return {(r["scenario"], r["gains"], r["variant"], r["controller"]): 1 - r["iae"] / fixed[(r["scenario"], r["gains"])]
+            for r in rows if r["controller"] != "fixed"}
+
+
+def _mean(values: List[float]) -> float:
+    return sum(values) / len(values) if values else float("nan")
 
 
 def write_report(rows: List[Dict[str, Any]], out_dir: str) -> str:
@@ -96,46 +111,45 @@ def write_report(rows: List[Dict[str, Any]], out_dir: str) -> str:
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(rows, f, indent=1)
     c = cuts(rows)
-    adaptive = [x for x in CONTROLLERS if x != "fixed"]
+    columns = list(dict.fromkeys((v, a) for (_, _, v, a) in c))
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
     info = {r["scenario"]: r for r in rows}
     families = list(dict.fromkeys(r["family"] for r in rows))
-
-    def mean(values: List[float]) -> float:
-        return sum(values) / len(values) if values else float("nan")
-
+    head = " | ".join(f"{a} ({v})" for v, a in columns)
     lines = ["# Beyond the paper's four paths: do the adaptive controllers generalise?", "",
              "Position IAE cut against the fixed controller from the same gains, 1 - IAE / IAE_fixed "
              "(positive: adaptation helps).",
-             "Generated by `python -m backstep generalisation` (`make generalisation`).", "",
-             "## By family", "",
-             "| family | set | runs | detuned: " + " | detuned: ".join(adaptive) + " | paper gains: " +
-             " | paper gains: ".join(adaptive) + " |",
-             "|---|---|---|" + "---|" * (2 * len(adaptive))]
-    for fam in families:
-        members = [s for s in scenarios if info[s]["family"] == fam]
-        held = "held out" if info[members[0]]["held_out"] else ("paper" if fam == "paper" else "design")
-        cells = [f"{100 * mean([c[(s, g, a)] for s in members]):.1f} %" for g in ("detuned", "paper") for a in adaptive]
-        lines.append(f"| {fam} | {held} | {len(members)} | " + " | ".join(cells) + " |")
-    groups = [("design set", lambda s: info[s]["family"] not in ("paper",) and not info[s]["held_out"]),
-              ("held-out set", lambda s: info[s]["held_out"]),
-              ("whole benchmark set", lambda s: info[s]["family"] != "paper"),
-              ("the paper's four", lambda s: info[s]["family"] == "paper")]
-    for label, keep in groups:
-        members = [s for s in scenarios if keep(s)]
-        if not members:
-            continue
-        cells = [f"{100 * mean([c[(s, g, a)] for s in members]):.1f} %" for g in ("detuned", "paper") for a in adaptive]
-        lines.append(f"| **{label}** | | {len(members)} | " + " | ".join(cells) + " |")
-    lines += ["", "## Every scenario", "",
-              "| scenario | family | fixed IAE detuned / paper [m s] | " +
-              " | ".join(f"{a} cut detuned / paper" for a in adaptive) + " |",
-              "|---|---|---|" + "---|" * len(adaptive)]
-    by = {(r["scenario"], r["gains"], r["controller"]): r for r in rows}
+             "Variants: `default` is the tuner as the paper's comparison runs it; `normalised` is",
+             "`controller.adaptive.normalisation: cost` with one set of rates for both controllers:",
+             "`" + ", ".join(f"{k}={v}" for k, v in NORMALISED.items()) + "`.",
+             "Generated by `python -m backstep generalisation` (`make generalisation`).", ""]
+    for gains in GAIN_SETS:
+        lines += [f"## By family, from the {gains} gains", "", "| family | set | runs | " + head + " |",
+                  "|---|---|---|" + "---|" * len(columns)]
+
+        def row(label: str, members: List[str], kind: str) -> str:
+            cells = [f"{100 * _mean([c[(s, gains, v, a)] for s in members]):.1f} %" for v, a in columns]
+            return f"| {label} | {kind} | {len(members)} | " + " | ".join(cells) + " |"
+
+        for fam in families:
+            members = [s for s in scenarios if info[s]["family"] == fam]
+            kind = "paper" if fam == "paper" else ("held out" if info[members[0]]["held_out"] else "design")
+            lines.append(row(fam, members, kind))
+        for label, keep in (("**design set**", lambda s: info[s]["family"] != "paper" and not info[s]["held_out"]),
+                            ("**held-out set**", lambda s: info[s]["held_out"]),
+                            ("**whole benchmark set**", lambda s: info[s]["family"] != "paper"),
+                            ("**the paper's four**", lambda s: info[s]["family"] == "paper")):
+            members = [s for s in scenarios if keep(s)]
+            if members:
+                lines.append(row(label, members, ""))
+        lines.append("")
+    by = {(r["scenario"], r["gains"], r["variant"], r["controller"]): r for r in rows}
+    lines += ["## Every scenario, from the detuned gains", "",
+              "| scenario | family | fixed IAE [m s] | " + head + " |", "|---|---|---|" + "---|" * len(columns)]
     for s in scenarios:
-        fixed = f"{by[(s, 'detuned', 'fixed')]['iae']:.3f} / {by[(s, 'paper', 'fixed')]['iae']:.3f}"
-        cells = [f"{100 * c[(s, 'detuned', a)]:.1f} % / {100 * c[(s, 'paper', a)]:.1f} %" for a in adaptive]
-        lines.append(f"| {s} | {info[s]['family']} | {fixed} | " + " | ".join(cells) + " |")
+        cells = [f"{100 * c[(s, 'detuned', v, a)]:.1f} %" for v, a in columns]
+        lines.append(f"| {s} | {info[s]['family']} | {by[(s, 'detuned', None, 'fixed')]['iae']:.3f} | " +
+                     " | ".join(cells) + " |")
     bad = [r for r in rows if not r["finite"] or r["faults"]]
     lines += ["", f"Runs with a fault or a non-finite torque: {len(bad)} of {len(rows)}.", ""]
     path = os.path.join(out_dir, "report.md")
