@@ -26,3 +26,6 @@ gain_sets:
     controller.gains.k_theta: 2
 
 overrides: {}                   # applied to every run first, e.g. {duration: 5} for a quick look
+
+mujoco: true                    # every run again on MuJoCo beside the plant, when backstep.mujoco's
+                                # extra is installed (`make demo` installs it): a section of report.md

@@ -186,6 +186,18 @@ void bind_config(py::module_& m) {
   bind_optional_sections(cc);
   bind_controller_sections(m, cc);
 
+  using MC = MujocoConfig;
+  py::class_<MC>(m, "MujocoConfig", "What only a physics engine has (the `mujoco:` section, backstep.mujoco).")
+      .def(py::init<>())
+      .def_readwrite("floor_friction", &MC::floor_friction, "mu, sliding friction between the wheels and the floor")
+      .def_readwrite("timestep", &MC::timestep, "the engine's step [s], a divisor of the control period; 0: auto")
+      .def_readwrite("payload_mass", &MC::payload_mass, "[kg] a point mass fixed to the chassis; 0 = none")
+      .def_readwrite("payload_offset", &MC::payload_offset, "[m] its position from A: [forward, left, up]")
+      .def("engine_timestep", &MC::engine_timestep, py::arg("control_period"),
+           "The step the engine takes [s]: timestep, or the longest divisor of the control period <= 1 ms.")
+      .def("validate", [](const MC& c, double control_period) { check(c.validate(control_period)); },
+           py::arg("control_period"));
+
   using SC = ScenarioConfig;
   py::class_<SC>(m, "ScenarioConfig",
                  "A whole scenario, as a YAML file describes it. Fields are editable; build one with "
@@ -201,6 +213,7 @@ void bind_config(py::module_& m) {
       .def_readwrite("robot", &SC::robot, "the controller's nominal model")
       .def_readwrite("plant", &SC::plant, "the simulated robot (model uncertainty: differs from robot)")
       .def_readwrite("controller", &SC::controller)
+      .def_readwrite("mujoco", &SC::mujoco, "the physics engine's settings (backstep.mujoco only)")
       .def("periods", [](const SC& s) { return s.simulation_params<S>().periods(); },
            "Control periods the run has (rows of its log).")
       .def("copy", [](const SC& s) { return SC(s); })

@@ -62,5 +62,6 @@ void bind_control(py::module_& m);   // trajectories, Kanayama, wheel PD, gain t
 void bind_scenario(py::module_& m);  // ScenarioConfig, loader, ScenarioRun, log layout, errors
 void bind_extras(py::module_& m);    // SigmoidNet and other optional parts
 void bind_run_float(py::module_& m); // ScenarioRunFloat
+void bind_recorded_run(py::module_& m);  // RecordedRun: a log from a loop outside the core
 
 }  // namespace backstep::python

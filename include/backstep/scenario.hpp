@@ -69,6 +69,37 @@ inline const std::vector<std::string>& controller_types() {
   return names;
 }
 
+/// What only a physics engine has (backstep.mujoco, the `mujoco:` section).
+/// Plain data: the core's planar plant ignores it.
+struct MujocoConfig {
+  double floor_friction = 1.0;  ///< μ, sliding friction between the wheels and the floor [-]
+  double timestep = 0;          ///< the engine's step [s], a divisor of the control period; 0: ≤ 1 ms (auto)
+  double payload_mass = 0;      ///< [kg] a point mass fixed to the chassis; 0 = none
+  Vec3<double> payload_offset = Vec3<double>::Zero();  ///< [m] its position from A: forward, left, up
+
+  /// The step the engine takes: `timestep`, or the longest divisor of the
+  /// control period not above 1 ms.
+  double engine_timestep(double control_period) const noexcept {
+    return timestep > 0 ? timestep : control_period / std::ceil(control_period / 1e-3 - 1e-9);
+  }
+
+  ParamError validate(double control_period) const noexcept {
+    ParamError e;
+    if (!(e = check_positive("mujoco.floor_friction", floor_friction)).ok()) return e;
+    if (!(e = check_nonnegative("mujoco.timestep", timestep)).ok()) return e;
+    if (timestep > 0) {
+      const double steps = std::round(control_period / timestep);
+      if (steps < 1 || std::abs(steps * timestep - control_period) > 1e-9 * control_period)
+        return {"mujoco.timestep", timestep,
+                "a divisor of simulation.control_period (a whole number of engine steps per control period)"};
+    }
+    if (!(e = check_nonnegative("mujoco.payload.mass", payload_mass)).ok()) return e;
+    for (int i = 0; i < 3; ++i)
+      if (!(e = check_finite("mujoco.payload.offset", payload_offset[i])).ok()) return e;
+    return {};
+  }
+};
+
 struct ScenarioConfig {
   std::string name = "scenario";
   double duration = 20;                              ///< [s]
@@ -80,6 +111,7 @@ struct ScenarioConfig {
   RobotParams<double> robot;  ///< the controller's nominal model
   PlantParams<double> plant;  ///< the simulated robot (its own parameters: model uncertainty)
   ControllerConfig controller;
+  MujocoConfig mujoco;  ///< only for backstep.mujoco
 
   template <class Scalar>
   SimulationParams<Scalar> simulation_params() const {

@@ -67,6 +67,19 @@ inline constexpr std::array<const char*, kLogColumns> kLogColumnUnits = {
     "s", "m", "m", "rad", "m", "m", "rad", "m/s", "rad/s", "m", "m", "rad",
     "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits"};
 
+/// The metrics of a log of `periods` control periods of length `period`
+/// (its rows so far). The one computation for the core's loop and any
+/// other loop that fills LogRows (a physics engine's).
+template <class Scalar>
+Metrics log_metrics(const std::vector<LogRow<Scalar>>& log, double period, long periods,
+                    double reach_threshold = 0.05) noexcept {
+  MetricsAccumulator<Scalar> acc(period, period * double(periods), reach_threshold);
+  for (const LogRow<Scalar>& r : log)
+    acc.add({r.t, r.e_x, r.e_y, r.e_theta, r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
+             has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
+  return acc.result();
+}
+
 template <class Scalar>
 class Simulation {
  public:
@@ -130,12 +143,7 @@ class Simulation {
 
   /// The metrics of what has run so far.
   Metrics metrics(double reach_threshold = 0.05) const noexcept {
-    MetricsAccumulator<Scalar> acc(double(p_.control_period), double(p_.control_period) * double(p_.periods()),
-                                   reach_threshold);
-    for (const LogRow<Scalar>& r : log_)
-      acc.add({r.t, r.e_x, r.e_y, r.e_theta, r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
-               has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
-    return acc.result();
+    return log_metrics(log_, double(p_.control_period), p_.periods(), reach_threshold);
   }
 
   const std::vector<LogRow<Scalar>>& log() const noexcept { return log_; }

@@ -856,6 +856,18 @@ std::vector<Key> build_key_table() {
       boolean("controller.nn_computed_torque.learn_when_saturated",
               "tune the weights also while a torque saturates (off: anti-windup)",
               [](State& s) -> bool& { return s.cfg.controller.nn_computed_torque.learn_when_saturated; }),
+
+      // The physics engine (backstep.mujoco, `python -m backstep mujoco`); the planar plant ignores these.
+      number("mujoco.floor_friction", "", kPositive, "mu, sliding friction between the wheels and the floor",
+             [](State& s) -> double& { return s.cfg.mujoco.floor_friction; }),
+      number("mujoco.timestep", "s", kNonNegative,
+             "the engine's step, a divisor of simulation.control_period; 0: the longest divisor <= 1 ms",
+             [](State& s) -> double& { return s.cfg.mujoco.timestep; }),
+      number("mujoco.payload.mass", "kg", kNonNegative, "a point mass fixed to the chassis (0 = none)",
+             [](State& s) -> double& { return s.cfg.mujoco.payload_mass; }),
+      fixed_list<3>("mujoco.payload.offset", {"m", "m", "m"}, kFinite,
+                    "the payload's position from the axle midpoint A [forward, left, up]",
+                    [](State& s) -> Vec3<double>& { return s.cfg.mujoco.payload_offset; }),
   };
   for (Key& k : t)
     if (k.path == "robot") k.doc_only = true;  // `robot:` is expanded before the walk
@@ -1273,6 +1285,7 @@ struct Loader {
       fail_param(e, "robot.", "plant.robot.", note);
     }
     if (!(e = c.simulation_params<double>().validate()).ok()) fail_param(e);
+    if (!(e = c.mujoco.validate(c.control_period)).ok()) fail_param(e);
     if (!(e = backstepping_params<double>(c).validate()).ok()) fail_param(e);
     if (s.seen.count("controller.direct_model.weights")) load_weights();
     try {

@@ -45,30 +45,38 @@ void close_checked(File f, const std::string& path) {
 template <class Scalar>
 constexpr int kRoundTripDigits = std::is_same_v<Scalar, float> ? 9 : 17;
 
+/// `extra` columns (row-major, log.size() x extra_names.size()) follow the core's.
 template <class Scalar>
-void write_log(const std::string& path, const std::vector<LogRow<Scalar>>& log) {
+void write_log(const std::string& path, const std::vector<LogRow<Scalar>>& log,
+               const std::vector<std::string>& extra_names = {}, const double* extra = nullptr) {
   File f = open_for_writing(path);
   std::string header;
   for (int i = 0; i < kLogColumns; ++i) {
     if (i) header += ',';
     header += kLogColumnNames[std::size_t(i)];
   }
+  for (const std::string& name : extra_names) header += ',' + name;
   header += '\n';
   if (std::fwrite(header.data(), 1, header.size(), f.get()) != header.size()) io_failure(path, errno);
 
   // Rows are formatted into one buffer and written in large blocks.
   constexpr std::size_t kBlock = 1 << 20;
-  constexpr std::size_t kMaxRow = std::size_t(kLogColumns) * 32;
-  std::unique_ptr<char[]> buf(new char[kBlock + kMaxRow]);
+  const std::size_t n_extra = extra ? extra_names.size() : 0;
+  const std::size_t max_row = (std::size_t(kLogColumns) + n_extra) * 32;
+  std::unique_ptr<char[]> buf(new char[kBlock + max_row]);
   std::size_t used = 0;
-  for (const LogRow<Scalar>& row : log) {
-    const Scalar* v = &row.t;  // LogRow is densely packed (simulation.hpp asserts it)
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    const Scalar* v = &log[k].t;  // LogRow is densely packed (simulation.hpp asserts it)
     char* p = buf.get() + used;
-    char* const end = buf.get() + kBlock + kMaxRow;
+    char* const end = buf.get() + kBlock + max_row;
     for (int i = 0; i < kLogColumns; ++i) {
       if (i) *p++ = ',';
       const auto r = std::to_chars(p, end, v[i], std::chars_format::general, kRoundTripDigits<Scalar>);
       p = r.ptr;
+    }
+    for (std::size_t j = 0; j < n_extra; ++j) {
+      *p++ = ',';
+      p = std::to_chars(p, end, extra[k * n_extra + j], std::chars_format::general, kRoundTripDigits<double>).ptr;
     }
     *p++ = '\n';
     used = std::size_t(p - buf.get());
@@ -89,6 +97,10 @@ nlohmann::ordered_json number_or_null(double v) {
 
 void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log) { write_log(path, log); }
 void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log) { write_log(path, log); }
+void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log,
+                   const std::vector<std::string>& extra_names, const double* extra) {
+  write_log(path, log, extra_names, extra);
+}
 
 std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent) {
   using json = nlohmann::ordered_json;

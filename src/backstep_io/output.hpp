@@ -19,6 +19,11 @@ namespace backstep::io {
 /// std::runtime_error when the file cannot be written.
 void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log);
 void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log);
+/// The same with more columns after the core's: `extra_names` and, row-major,
+/// log.size() x extra_names.size() values at `extra` (a physics engine's slip,
+/// pitch, contact forces).
+void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log,
+                   const std::vector<std::string>& extra_names, const double* extra);
 
 /// What the metrics are of.
 struct RunInfo {

@@ -2,6 +2,7 @@
 
     python -m backstep compare config/paper.yaml --out out/paper
     python -m backstep run config/scenarios/circular.yaml --controller fixed --out out/circ [--figures]
+    python -m backstep mujoco config/scenarios/circular.yaml --controller fixed --out out/mj [--model robot.xml]
     python -m backstep controllers
 
 Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error (as the C++ CLI).
@@ -47,8 +48,27 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, metavar="DIR")
     r.add_argument("--figures", action="store_true", help="also write the seven figures")
 
+    j = sub.add_parser("mujoco", help="one scenario against the MuJoCo physics engine (needs the [mujoco] extra)",
+                       description="Run one scenario with MuJoCo in the plant's place: log.csv, metrics.json, figures.")
+    _mujoco_arguments(j)
+
     sub.add_parser("controllers", help="list the controller names")
     return p
+
+
+def _mujoco_arguments(p: argparse.ArgumentParser) -> None:
+    from importlib import import_module
+
+    try:  # backstep.mujoco.cli without importing MuJoCo (the --help of a plain install still works)
+        import_module(".mujoco.cli", __package__).add_arguments(p)
+    except ImportError:
+        p.add_argument("args", nargs="*")
+
+
+def _mujoco(args: argparse.Namespace) -> int:
+    from .mujoco.cli import run  # ImportError with the install hint when MuJoCo is missing
+
+    return run(args)
 
 
 def _compare(args: argparse.Namespace) -> int:
@@ -99,12 +119,14 @@ def main(argv: Optional[List[str]] = None) -> int:
             return _compare(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "mujoco":
+            return _mujoco(args)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0
         parser.print_help()
         return 2
-    except (_core.ConfigError, ValueError, OSError) as e:
+    except (_core.ConfigError, ValueError, OSError, ImportError) as e:
         print(f"backstep: error: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:

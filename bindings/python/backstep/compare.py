@@ -52,6 +52,7 @@ class ComparisonConfig:
     controllers: List[str]
     gain_sets: Dict[str, List[str]]  # name -> override strings
     overrides: List[str] = field(default_factory=list)  # applied to every run, before the gain set's
+    mujoco: bool = False  # also every run on MuJoCo (backstep.mujoco), when it is installed
 
 
 def _fail(path: str, message: str) -> NoReturn:
@@ -73,7 +74,7 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
         _fail(path, f"not valid YAML: {str(e).splitlines()[0]}")
     if not isinstance(data, Mapping):
         _fail(path, "expected a map with scenarios:, controllers: and gain_sets:")
-    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides"}
+    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides", "mujoco"}
     unknown = sorted(set(data) - known)
     if unknown:
         _fail(path, f"unknown key {unknown[0]!r}; expected one of {', '.join(sorted(known))}")
@@ -120,7 +121,10 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
     except TypeError as e:
         _fail(path, f"overrides: {e}")
     title = data.get("title") or "Controller comparison"
-    return ComparisonConfig(os.path.abspath(path), str(title), scenarios, controllers, gain_sets, overrides)
+    if not isinstance(data.get("mujoco", False), bool):
+        _fail(path, "mujoco: expected true or false")
+    return ComparisonConfig(os.path.abspath(path), str(title), scenarios, controllers, gain_sets, overrides,
+                            data.get("mujoco", False))
 
 
 @dataclass
@@ -305,12 +309,26 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
         fig = summary_bar_figure(values, config.controllers)
         fig.savefig(os.path.join(out_dir, "summary_iae.png"), dpi=DPI)
         summary["summary_figure"] = "summary_iae.png"
+    if config.mujoco:
+        summary["mujoco"] = _engine_runs(config, out_dir, jobs, echo)
     summary["seconds"] = time.perf_counter() - t0
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(_clean(summary), f, indent=2, allow_nan=False)
         f.write("\n")
     write_report(summary, os.path.join(out_dir, "report.md"))
     return summary
+
+
+def _engine_runs(config: ComparisonConfig, out_dir: str, jobs: int, echo: Any) -> Optional[Dict[str, Any]]:
+    """The same runs on MuJoCo (backstep/mujoco/report.py), or None when it is not installed."""
+    import importlib.util
+
+    if importlib.util.find_spec("mujoco") is None:
+        echo("  mujoco: not installed (pip install '.[mujoco]'), its section is left out")
+        return None
+    from .mujoco.report import demo_section
+
+    return demo_section(config, out_dir, jobs, echo)
 
 
 def load_scenario_name(path: str, overrides: Sequence[str]) -> str:

@@ -461,6 +461,10 @@ def render_report(summary: Dict[str, Any]) -> str:
             lines += _gains_table(ix, gs, sc)
             lines.append("")
 
+    if summary.get("mujoco"):
+        from .mujoco.report import render_section
+
+        lines += render_section(summary)
     lines.append("## Settings")
     lines.append("")
     lines += _settings(ix)

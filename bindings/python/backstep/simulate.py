@@ -11,7 +11,7 @@ import json
 import os
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any, Dict, Iterator, Optional, Union
+from typing import Any, Dict, Iterator, Optional, Sequence, Union
 
 import numpy as np
 
@@ -56,19 +56,25 @@ class Log(Mapping):
 
     ``log["x"]``, ``log["tau_r"]``, ...; the names are ``backstep.log_column_names``
     in order, ``log.array`` is the whole (rows x 24) array, ``log.units`` the SI units.
+    A loop outside the core (backstep.mujoco) adds columns after those 24.
     """
 
-    __slots__ = ("_array", "_columns")
+    __slots__ = ("_array", "_columns", "_units")
 
-    def __init__(self, array: np.ndarray):
+    def __init__(self, array: np.ndarray, extra: Optional[np.ndarray] = None, extra_names: Sequence[str] = (),
+                 extra_units: Sequence[str] = ()):
         self._array = array
         self._columns = {name: array[:, i] for i, name in enumerate(_core.log_column_names)}
+        self._units = _UNITS
+        if extra_names:
+            self._columns.update({name: extra[:, i] for i, name in enumerate(extra_names)})
+            self._units = MappingProxyType({**_UNITS, **dict(zip(extra_names, extra_units))})
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
             return self._columns[name]
         except KeyError:
-            raise KeyError(f"{name!r}: no such log column; columns are {', '.join(_core.log_column_names)}") from None
+            raise KeyError(f"{name!r}: no such log column; columns are {', '.join(self._columns)}") from None
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._columns)
@@ -87,7 +93,7 @@ class Log(Mapping):
 
     @property
     def units(self) -> Mapping:
-        return _UNITS
+        return self._units
 
     def __repr__(self) -> str:
         return f"<backstep.Log: {self.rows} rows x {len(self)} columns ({self._array.dtype})>"
@@ -107,14 +113,18 @@ class SimulationResult:
       control_period_s, metrics, faults)
     - ``scenario``, ``controller``: names; ``config``: the ScenarioConfig that ran;
       ``faults``: control periods whose controller step faulted
+    - ``engine``: what stood in the plant's place ("" for the core's plant, e.g. "mujoco 4.0.1")
     """
 
-    __slots__ = ("_run", "log", "units", "metrics", "metrics_document", "scenario", "controller", "config", "faults")
+    __slots__ = ("_run", "log", "units", "metrics", "metrics_document", "scenario", "controller", "config", "faults",
+                 "engine")
 
-    def __init__(self, run: Union[_core.ScenarioRun, _core.ScenarioRunFloat]):
+    def __init__(self, run: Union[_core.ScenarioRun, _core.ScenarioRunFloat, _core.RecordedRun]):
         self._run = run  # owns the log buffer; the views keep it alive too
-        self.log = Log(run.log)
-        self.units = _UNITS
+        self.engine: str = getattr(run, "engine", "")
+        extra = getattr(run, "extra_columns", ())  # a RecordedRun's columns beyond the core's
+        self.log = Log(run.log, run.extra_log, extra, run.extra_units) if extra else Log(run.log)
+        self.units = self.log.units
         self.metrics_document: Dict[str, Any] = json.loads(run.metrics_json())
         self.metrics: Dict[str, Any] = self.metrics_document["metrics"]
         self.scenario: str = run.scenario
@@ -123,7 +133,7 @@ class SimulationResult:
         self.faults: int = run.faults
 
     @property
-    def run(self) -> Union[_core.ScenarioRun, _core.ScenarioRunFloat]:
+    def run(self) -> Union[_core.ScenarioRun, _core.ScenarioRunFloat, _core.RecordedRun]:
         """The C++ run behind this result (its log buffer is the one the arrays view)."""
         return self._run
 

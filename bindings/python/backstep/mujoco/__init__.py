@@ -1,0 +1,37 @@
+"""backstep.mujoco: the project's controllers against the MuJoCo physics engine.
+
+An optional extra (``pip install .[mujoco]``, MuJoCo from PyPI). Where the
+core's plant is the planar reduced model of MATH.md, here the robot is a
+solid body on a floor: contacts with friction, a caster, pitch and roll, and
+wheels that may slip.
+
+- :func:`generate_mjcf` / :func:`scenario_mjcf`: the MJCF of a RobotParams (a
+  scenario's plant) with a free chassis whose frame is the axle midpoint, two
+  wheel hinges with torque motors, a frictionless caster, a floor of friction mu;
+- :class:`EngineRobot`: any MJCF (generated or your own: name its two wheel
+  joints or actuators and its base body) read as the planar state
+  [x, y, theta, v, omega] of the axle midpoint, plus slip, pitch, roll and
+  normal forces;
+- :func:`simulate`: backstep.simulate with MuJoCo in the plant's place; the
+  same SimulationResult (log columns of the core plus ``EXTRA_COLUMNS``);
+- :func:`open_loop`: the same torques on the engine and on the plant.
+
+Command line: ``python -m backstep mujoco SCENARIO.yaml --controller C
+[--model robot.xml] --out DIR``. Scenario keys: ``mujoco.floor_friction``,
+``mujoco.timestep``, ``mujoco.payload.mass``, ``mujoco.payload.offset``.
+"""
+
+try:
+    import mujoco as _mujoco  # noqa: F401
+except ImportError as e:  # pragma: no cover - depends on the installation
+    raise ImportError("backstep.mujoco needs MuJoCo: pip install '.[mujoco]' from the repository "
+                      "(or pip install mujoco)") from e
+
+from .loop import OpenLoop, engine_name, make_robot, open_loop, run_loop, simulate
+from .model import (BASE_BODY, LEFT_WHEEL, RIGHT_WHEEL, Geometry, ModelError, generate_mjcf, geometry_of,
+                    scenario_mjcf, static_normal_forces)
+from .robot import EXTRA_COLUMNS, EXTRA_UNITS, EngineRobot
+
+__all__ = ["BASE_BODY", "EXTRA_COLUMNS", "EXTRA_UNITS", "EngineRobot", "Geometry", "LEFT_WHEEL", "ModelError",
+           "OpenLoop", "RIGHT_WHEEL", "engine_name", "generate_mjcf", "geometry_of", "make_robot", "open_loop",
+           "run_loop", "scenario_mjcf", "simulate", "static_normal_forces"]

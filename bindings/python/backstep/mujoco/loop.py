@@ -1,0 +1,201 @@
+"""The closed loop against MuJoCo, and the open-loop check against the plant.
+
+The loop is the core's (include/backstep/simulation.hpp) with the engine in
+the plant's place: at t_k = k T the controller steps on the state the engine
+measures, its torques are held over [t_k, t_k + T) while the engine takes
+T / timestep steps (with the scenario's torque disturbance added at each
+engine step, as the plant adds it at each RK4 stage), and row k of the log
+holds that state and those commands. A faulted step's zero torque is applied
+and counted. The log is handed to the core (RecordedRun), so metrics,
+metrics.json and log.csv come from the same code as backstep.simulate's.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence, Union
+
+import mujoco
+import numpy as np
+
+from .. import _core
+from ..simulate import ScenarioLike, SimulationResult, scenario_config
+from .._yaml import Overrides
+from .model import BASE_BODY, LEFT_WHEEL, RIGHT_WHEEL, Geometry, ModelError, scenario_mjcf
+from .robot import EXTRA_COLUMNS, EXTRA_UNITS, EngineRobot
+
+__all__ = ["simulate", "make_robot", "run_loop", "open_loop", "OpenLoop", "engine_name"]
+
+ModelPath = Union[str, "os.PathLike[str]"]
+
+
+def engine_name() -> str:
+    return f"mujoco {mujoco.__version__}"
+
+
+def _steps_per_period(cfg: _core.ScenarioConfig, timestep: float, source: str) -> int:
+    n = int(round(cfg.control_period / timestep))
+    if n < 1 or abs(n * timestep - cfg.control_period) > 1e-9 * cfg.control_period:
+        raise ModelError(f"{source}: timestep {timestep:g} s does not divide simulation.control_period = "
+                         f"{cfg.control_period:g} s (set mujoco.timestep to a divisor)")
+    return n
+
+
+def make_robot(cfg: _core.ScenarioConfig, model: Optional[ModelPath] = None, *, right_wheel: str = RIGHT_WHEEL,
+               left_wheel: str = LEFT_WHEEL, base: str = BASE_BODY,
+               geometry: Optional[Geometry] = None) -> EngineRobot:
+    """The engine's robot for a scenario: generated from its plant (model None) or loaded from an
+    MJCF file with its wheel joints (or actuators) and base body named.
+
+    A loaded model keeps its own contacts, friction and masses; the scenario sets its timestep
+    (mujoco.timestep, or when that is 0 the longest divisor of the control period not above the
+    model's own) and adds mujoco.payload to its base body.
+    """
+    if model is None:
+        return EngineRobot.from_xml(scenario_mjcf(cfg, geometry), source=f"<generated model of {cfg.name}>")
+    robot = EngineRobot.from_file(model, right_wheel=right_wheel, left_wheel=left_wheel, base=base)
+    mj = cfg.mujoco
+    own = robot.model.opt.timestep
+    dt = mj.timestep if mj.timestep > 0 else cfg.control_period / math.ceil(cfg.control_period / own - 1e-9)
+    if mj.payload_mass > 0:
+        robot = _with_payload(robot, model, mj.payload_mass, list(mj.payload_offset), names=dict(
+            right_wheel=right_wheel, left_wheel=left_wheel, base=base))
+    robot.model.opt.timestep = dt
+    return robot
+
+
+def _with_payload(robot: EngineRobot, path: ModelPath, mass: float, offset: Sequence[float], names: dict) -> EngineRobot:
+    """The model of `path` with a point mass fixed to its base body at `offset` [forward, left, up] from A."""
+    m, d = robot.model, robot.data
+    mujoco.mj_resetData(m, d)
+    mujoco.mj_forward(m, d)
+    right, left = d.xanchor[robot.right.joint], d.xanchor[robot.left.joint]
+    fwd, lat = robot._axes()
+    up = np.cross(fwd, lat)
+    world = (right + left) / 2 + offset[0] * fwd + offset[1] * lat + offset[2] * up
+    rot = d.xmat[robot.base].reshape(3, 3)
+    local = rot.T @ (world - d.xpos[robot.base])
+    spec = mujoco.MjSpec.from_file(os.fspath(path))
+    base = spec.body(names["base"])
+    body = base.add_body(name="backstep_payload", pos=local.tolist())
+    body.mass = float(mass)
+    body.inertia = [0.0, 0.0, 0.0]
+    body.explicitinertial = True
+    return EngineRobot(spec.compile(), source=os.fspath(path), **names)
+
+
+def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional[str] = "fixed") -> SimulationResult:
+    """One scenario with one controller (None: the scenario's controller.type) against `robot`."""
+    T = cfg.control_period
+    n = _steps_per_period(cfg, robot.timestep, robot.source)
+    h = robot.timestep
+    robot.reset(cfg.initial_pose, cfg.initial_velocity)
+    trajectory = _core.make_trajectory(cfg.trajectory)
+    ctrl = _core.make_controller(cfg, controller or "")
+    disturbance = cfg.plant.disturbance
+    disturbed = bool(np.any(np.asarray(disturbance.bias) != 0) or np.any(np.asarray(disturbance.amplitude) != 0))
+    periods = cfg.periods()
+    log = np.empty((periods, _core.log_columns))
+    extra = np.empty((periods, len(EXTRA_COLUMNS)))
+    zero = np.zeros(2)
+    faults = 0
+    state = robot.state()
+    ctrl.reset(state)
+    for k in range(periods):
+        t = k * T
+        ref = trajectory.sample(t)
+        out = ctrl.step(ref, state, T)
+        torque = out.torque
+        if _core.is_fault(out.status):
+            torque = zero
+            faults += 1
+        pose = ref.pose
+        log[k] = (t, state[0], state[1], state[2], pose[0], pose[1], pose[2], ref.v, ref.omega, *out.error,
+                  state[3], state[4], *out.command, *torque, *out.gains, *out.velocity_error, int(out.status))
+        extra[k] = robot.extras()
+        if disturbed:
+            for i in range(n):
+                robot.apply_torque(torque + disturbance.at(t + i * h))
+                robot.step()
+        else:
+            robot.apply_torque(torque)
+            robot.step(n)
+        _check_engine(robot, t + T)
+        state = robot.state()
+    run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
+                            engine=engine_name())
+    return SimulationResult(run)
+
+
+def _check_engine(robot: EngineRobot, t: float) -> None:
+    # MuJoCo resets its data on a diverged acceleration and warns: that would be a silent jump.
+    bad = robot.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number
+    if bad or not np.all(np.isfinite(robot.data.qpos)):
+        raise RuntimeError(f"{robot.source}: the engine diverged before t = {t:.4g} s (unstable acceleration); "
+                           f"try a smaller mujoco.timestep")
+
+
+def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overrides: Overrides = None, *,
+             model: Optional[ModelPath] = None, right_wheel: str = RIGHT_WHEEL, left_wheel: str = LEFT_WHEEL,
+             base: str = BASE_BODY, geometry: Optional[Geometry] = None) -> SimulationResult:
+    """backstep.simulate with MuJoCo in the plant's place; returns the same SimulationResult.
+
+    scenario, controller, overrides: as backstep.simulate. model: an MJCF file (default: generated
+    from the scenario's plant); right_wheel, left_wheel: its wheel joints or actuators; base: its
+    base body. The log has the core's columns plus EXTRA_COLUMNS (slip_r, slip_l, pitch, roll,
+    normal_r, normal_l, normal_other). Raises ConfigError / ModelError (ValueErrors) for bad input.
+    """
+    cfg = scenario_config(scenario, overrides)
+    robot = make_robot(cfg, model, right_wheel=right_wheel, left_wheel=left_wheel, base=base, geometry=geometry)
+    return run_loop(cfg, robot, controller)
+
+
+@dataclass
+class OpenLoop:
+    """The same torques on the engine and on the plant: t [s], states [x, y, theta, v, omega] (rows
+    at t_k), the relative differences of v and omega (max |difference| / max |plant's|)."""
+
+    t: np.ndarray
+    engine: np.ndarray
+    plant: np.ndarray
+    timestep: float
+
+    @property
+    def v_error(self) -> float:
+        return float(np.max(np.abs(self.engine[:, 3] - self.plant[:, 3])) / np.max(np.abs(self.plant[:, 3])))
+
+    @property
+    def omega_error(self) -> float:
+        return float(np.max(np.abs(self.engine[:, 4] - self.plant[:, 4])) / np.max(np.abs(self.plant[:, 4])))
+
+
+def open_loop(scenario: ScenarioLike, torque: Callable[[float], Sequence[float]], *, timestep: Optional[float] = None,
+              overrides: Overrides = None, geometry: Optional[Geometry] = None) -> OpenLoop:
+    """Drive the generated model and the scenario's plant (backstep.Plant, its RK4 at
+    simulation.substeps per period) with the same torque(t_k) held over each control period,
+    from the scenario's initial state, for its duration. timestep: the engine's (default the
+    scenario's mujoco.timestep)."""
+    cfg = scenario_config(scenario, overrides)
+    if timestep is not None:
+        cfg.mujoco.timestep = float(timestep)
+    robot = make_robot(cfg, geometry=geometry)
+    T, n = cfg.control_period, _steps_per_period(cfg, robot.timestep, robot.source)
+    robot.reset(cfg.initial_pose, cfg.initial_velocity)
+    plant = _core.Plant(_core.plant_params(cfg))
+    disturbance = cfg.plant.disturbance
+    x = np.array([*cfg.initial_pose, *cfg.initial_velocity], dtype=float)
+    periods = cfg.periods()
+    ts, engine, planar = np.arange(periods) * T, np.empty((periods, 5)), np.empty((periods, 5))
+    for k, t in enumerate(ts):
+        engine[k], planar[k] = robot.state(), x
+        tau = np.asarray(torque(float(t)), dtype=float)
+        for i in range(n):
+            robot.apply_torque(tau + disturbance.at(t + i * robot.timestep))
+            robot.step()
+        _check_engine(robot, t + T)
+        x, status = plant.step(x, tau, float(t), T, cfg.substeps)
+        if status != _core.Status.ok:
+            raise RuntimeError(f"plant.step at t = {t:g} s: {status}")
+    return OpenLoop(ts, engine, planar, robot.timestep)

@@ -1,0 +1,339 @@
+"""MuJoCo beside the planar plant: the runs, their tables and figures.
+
+Two users:
+
+- ``make demo``: compare.run_comparison calls :func:`demo_section` (when MuJoCo
+  is installed) for the closed-loop table of the comparison's scenarios x
+  controllers x gain sets and an overlay figure per scenario;
+  report.render_report adds :func:`render_section`'s lines.
+- ``make mujoco-report`` (``python -m backstep.mujoco.report --out out/mujoco``):
+  everything of the README's MuJoCo section: open-loop agreement by timestep,
+  the closed-loop table, a floor-friction sweep, payloads that move the centre
+  of mass, and the hand-written robot of config/robots/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+__all__ = ["engine_run", "closed_loop_runs", "demo_section", "render_section", "open_loop_study", "main",
+           "OPEN_LOOP_TIMESTEPS", "FRICTIONS", "PAYLOADS"]
+
+#: Engine timesteps of the open-loop study [s].
+OPEN_LOOP_TIMESTEPS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4)
+#: Floor friction coefficients of the sweep.
+FRICTIONS = (1.0, 0.7, 0.5, 0.3, 0.2, 0.1)
+#: Payloads: name -> (mass [kg], offset from A [forward, left, up] [m]).
+PAYLOADS = {
+    "none": (0.0, (0.0, 0.0, 0.0)),
+    "4 kg high ahead": (4.0, (0.10, 0.0, 0.30)),
+    "4 kg behind": (4.0, (-0.15, 0.0, 0.10)),
+    "8 kg behind (COM behind the axle)": (8.0, (-0.20, 0.0, 0.10)),
+    "4 kg to the left": (4.0, (0.05, 0.15, 0.10)),
+}
+OFF_CASTER = 1e-6  # [N] a support load below this is "off the floor"
+
+
+def open_loop_torque(t: float) -> Tuple[float, float]:
+    """The open-loop study's wheel torques [N m]: two sines with a bias, a turning and
+    speeding robot (|v| up to about 0.6 m/s, |omega| up to 2 rad/s in 4 s), below the
+    tipping and traction limits of the default robot."""
+    return (0.9 * math.sin(2 * math.pi * 0.5 * t) + 0.25, 0.9 * math.sin(2 * math.pi * 0.3 * t + 0.5) + 0.25)
+
+
+def _engine_metrics(r: Any) -> Dict[str, Any]:
+    log = r.log
+    slips = np.concatenate([log["slip_r"], log["slip_l"]])
+    return {
+        "iae": r.metrics["position_iae_m_s"],
+        "steady_rms": r.metrics["position_steady_state_rms_m"],
+        "max_slip": float(np.nanmax(slips)) if np.any(np.isfinite(slips)) else None,
+        "airborne_wheel_fraction": float(np.mean(np.isnan(slips))),
+        "pitch_min_deg": math.degrees(float(np.min(log["pitch"]))),
+        "pitch_max_deg": math.degrees(float(np.max(log["pitch"]))),
+        "roll_max_deg": math.degrees(float(np.max(np.abs(log["roll"])))),
+        "off_caster_fraction": float(np.mean(log["normal_other"] < OFF_CASTER)),
+        "torque_max": r.metrics["torque_max_n_m"],
+    }
+
+
+def engine_run(args: Tuple[str, str, Sequence[str], Dict[str, Any]]) -> Dict[str, Any]:
+    """One scenario x controller x overrides on MuJoCo and on the plant (a process-pool job).
+    args: (scenario path, controller, overrides, extra keyword arguments of simulate)."""
+    from .. import simulate as plant_simulate
+    from .loop import simulate
+
+    path, controller, overrides, kw = args
+    plant = plant_simulate(path, controller, list(overrides))
+    out = {"scenario": plant.scenario, "controller": controller, "overrides": list(overrides),
+           "iae_plant": plant.metrics["position_iae_m_s"], "status": "ok"}
+    t0 = time.perf_counter()
+    try:
+        r = simulate(path, controller, list(overrides), **kw)
+        out.update(_engine_metrics(r))
+        out["relative"] = (out["iae"] - out["iae_plant"]) / out["iae_plant"]
+    except RuntimeError as e:  # the engine diverged: reported, not hidden
+        out["status"] = f"diverged: {e}"
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _pool_map(fn: Callable, work: List[Any], jobs: int) -> List[Any]:
+    if jobs > 1 and len(work) > 1:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx) as pool:
+            return list(pool.map(fn, work))
+    return [fn(w) for w in work]
+
+
+def closed_loop_runs(config_path: str, jobs: int = 2, extra_overrides: Sequence[str] = ()) -> List[Dict[str, Any]]:
+    """Every scenario x gain set x controller of a comparison config, on MuJoCo and the plant."""
+    from ..compare import load_comparison
+
+    cfg = load_comparison(config_path, list(extra_overrides))
+    work = []
+    for sc in cfg.scenarios:
+        for gs, ov in cfg.gain_sets.items():
+            for c in cfg.controllers:
+                work.append((sc.path, c, cfg.overrides + ov, {}))
+    gain_set_of = {tuple(cfg.overrides + ov): gs for gs, ov in cfg.gain_sets.items()}
+    runs = _pool_map(engine_run, work, jobs)
+    for r in runs:
+        r["gain_set"] = gain_set_of[tuple(r["overrides"])]
+    return runs
+
+
+def _overlay(path: str, controller: str, overrides: Sequence[str], out_png: str, **kw) -> None:
+    from .. import simulate as plant_simulate
+    from .figures import DPI, overlay_figure
+    from .loop import simulate
+
+    r = simulate(path, controller, list(overrides), **kw)
+    p = plant_simulate(path, controller, list(overrides))
+    overlay_figure(r, p).savefig(out_png, dpi=DPI)
+
+
+def demo_section(config: Any, out_dir: str, jobs: int = 2, echo: Callable[[str], None] = print) -> Dict[str, Any]:
+    """The closed-loop runs of a comparison (compare.ComparisonConfig) on MuJoCo, and an overlay
+    figure per scenario (first controller, first gain set), under out_dir/mujoco/."""
+    from .loop import engine_name
+
+    t0 = time.perf_counter()
+    os.makedirs(os.path.join(out_dir, "mujoco"), exist_ok=True)
+    work = [(sc.path, c, config.overrides + ov, {}) for sc in config.scenarios
+            for ov in config.gain_sets.values() for c in config.controllers]
+    gain_set_of = {tuple(config.overrides + ov): gs for gs, ov in config.gain_sets.items()}
+    runs = _pool_map(engine_run, work, jobs)
+    for r in runs:
+        r["gain_set"] = gain_set_of[tuple(r["overrides"])]
+    figures = {}
+    first_gs, first_ov = next(iter(config.gain_sets.items()))
+    for sc in config.scenarios:
+        stem = os.path.splitext(os.path.basename(sc.path))[0]
+        png = os.path.join("mujoco", f"overlay_{stem}.png")
+        _overlay(sc.path, config.controllers[0], config.overrides + first_ov, os.path.join(out_dir, png))
+        figures[stem] = png
+    seconds = time.perf_counter() - t0
+    echo(f"  mujoco: {len(runs)} runs on {engine_name()} beside the plant  {seconds:5.1f} s")
+    return {"engine": engine_name(), "runs": runs, "figures": figures, "controller": config.controllers[0],
+            "gain_set": first_gs, "seconds": seconds}
+
+
+def _fmt(v: Optional[float], spec: str = ".4g") -> str:
+    return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
+
+
+def closed_loop_table(runs: Sequence[Dict[str, Any]]) -> List[str]:
+    lines = ["| scenario | gain set | controller | IAE plant [m s] | IAE MuJoCo [m s] | difference | max slip [m/s] "
+             "| pitch min / max [deg] | time off the caster |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        if r["status"] != "ok":
+            lines.append(f"| {r['scenario']} | {r['gain_set']} | {r['controller']} | {_fmt(r['iae_plant'])} | "
+                         f"{r['status'].split(':')[0]} | — | — | — | — |")
+            continue
+        lines.append(f"| {r['scenario']} | {r['gain_set']} | {r['controller']} | {_fmt(r['iae_plant'])} | "
+                     f"{_fmt(r['iae'])} | {100 * r['relative']:+.2f} % | {_fmt(r['max_slip'], '.2g')} | "
+                     f"{r['pitch_min_deg']:.2f} / {r['pitch_max_deg']:.2f} | {100 * r['off_caster_fraction']:.1f} % |")
+    return lines
+
+
+def agreement_words(runs: Sequence[Dict[str, Any]]) -> List[str]:
+    ok = [r for r in runs if r["status"] == "ok"]
+    within = [r for r in ok if abs(r["relative"]) <= 0.02]
+    out = [f"{len(within)} of {len(runs)} runs are within 2 % of the plant's position IAE "
+           f"(largest difference {max((abs(r['relative']) for r in ok), default=float('nan')) * 100:.2f} % "
+           f"among the runs that finished)."]
+    bad = [r for r in runs if r["status"] != "ok" or abs(r.get("relative", 0)) > 0.02]
+    for r in bad:
+        why = r["status"] if r["status"] != "ok" else f"{100 * r['relative']:+.1f} %"
+        extra = "" if r["status"] != "ok" else (f"; max slip {_fmt(r['max_slip'], '.2g')} m/s, "
+                                                f"max |torque| {_fmt(r['torque_max'], '.3g')} N m")
+        out.append(f"- `{r['scenario']}` / `{r['gain_set']}` / `{r['controller']}`: {why}{extra}")
+    return out
+
+
+def render_section(summary: Dict[str, Any]) -> List[str]:
+    """report.md lines for summary['mujoco'] (empty when there is none)."""
+    mj = summary.get("mujoco")
+    if not mj:
+        return []
+    lines = ["## The same runs on MuJoCo", "",
+             f"Every run above again with the plant replaced by a solid robot in {mj['engine']} "
+             f"(backstep.mujoco: the MJCF generated from each scenario's plant, contacts, a caster, floor "
+             f"friction 1, engine step 1 ms; {mj['seconds']:.0f} s). Position IAE on both, their difference, "
+             f"and what only the engine sees: the largest wheel slip, the chassis pitch (negative: nose up) and the "
+             f"share of the run the caster is off the floor.", ""]
+    lines += agreement_words(mj["runs"])
+    lines.append("")
+    for name, png in mj["figures"].items():
+        lines.append(f"![{name}: MuJoCo and the planar plant, {mj['controller']}, gain set {mj['gain_set']}]({png})")
+        lines.append("")
+    lines += closed_loop_table(mj["runs"])
+    lines.append("")
+    return lines
+
+
+# ------------------------------------------------------------------ make mujoco-report
+def open_loop_study(scenario: str, timesteps: Sequence[float] = OPEN_LOOP_TIMESTEPS,
+                    duration: float = 4.0) -> List[Dict[str, float]]:
+    from .loop import open_loop
+
+    rows = []
+    for dt in timesteps:
+        ol = open_loop(scenario, open_loop_torque, timestep=dt, overrides={"duration": duration})
+        rows.append({"timestep": dt, "v_error": ol.v_error, "omega_error": ol.omega_error,
+                     "v_max": float(np.max(np.abs(ol.plant[:, 3]))), "omega_max": float(np.max(np.abs(ol.plant[:, 4])))})
+    return rows
+
+
+def _sweep(path: str, controllers: Sequence[str], settings: Dict[str, List[str]], jobs: int,
+           kw: Optional[Dict[str, Any]] = None) -> List[Dict[str, Any]]:
+    work = [(path, c, ov, kw or {}) for ov in settings.values() for c in controllers]
+    runs = _pool_map(engine_run, work, jobs)
+    label = {tuple(ov): name for name, ov in settings.items()}
+    for r in runs:
+        r["setting"] = label[tuple(r["overrides"])]
+    return runs
+
+
+def _sweep_table(runs: Sequence[Dict[str, Any]], what: str) -> List[str]:
+    lines = [f"| {what} | controller | IAE plant [m s] | IAE MuJoCo [m s] | steady RMS [m] | converged | max slip "
+             "[m/s] | pitch min / max [deg] | max \\|roll\\| [deg] | off the caster |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        if r["status"] != "ok":
+            lines.append(f"| {r['setting']} | {r['controller']} | {_fmt(r['iae_plant'])} | diverged | — | no | — | — "
+                         f"| — | — |")
+            continue
+        conv = "yes" if r["steady_rms"] is not None and r["steady_rms"] < 0.05 else "no"
+        lines.append(f"| {r['setting']} | {r['controller']} | {_fmt(r['iae_plant'])} | {_fmt(r['iae'])} | "
+                     f"{_fmt(r['steady_rms'], '.3g')} | {conv} | {_fmt(r['max_slip'], '.2g')} | "
+                     f"{r['pitch_min_deg']:.1f} / {r['pitch_max_deg']:.1f} | {r['roll_max_deg']:.1f} | "
+                     f"{100 * r['off_caster_fraction']:.1f} % |")
+    return lines
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    from .. import _core
+    from ..figures import DPI
+    from . import figures as mjfig
+    from .loop import engine_name, simulate
+    from .model import static_normal_forces
+
+    p = argparse.ArgumentParser(prog="python -m backstep.mujoco.report",
+                                description="The README's MuJoCo figures: open loop, closed loop, friction, payload.")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--config", default="config/paper.yaml")
+    p.add_argument("--jobs", type=int, default=2)
+    args = p.parse_args(argv)
+    out = args.out
+    os.makedirs(out, exist_ok=True)
+    t0 = time.perf_counter()
+    circular = os.path.join(os.path.dirname(args.config), "scenarios", "circular.yaml")
+    mismatch = os.path.join(os.path.dirname(args.config), "scenarios", "circular_mismatch.yaml")
+    result: Dict[str, Any] = {"engine": engine_name()}
+
+    print("open loop ...", flush=True)
+    result["open_loop"] = {"circular": open_loop_study(circular), "circular_mismatch": open_loop_study(mismatch)}
+    ol = result["open_loop"]["circular"]
+    mjfig.convergence_figure([r["timestep"] for r in ol], [r["v_error"] for r in ol],
+                             [r["omega_error"] for r in ol]).savefig(os.path.join(out, "open_loop.png"), dpi=DPI)
+
+    print("closed loop ...", flush=True)
+    result["closed_loop"] = closed_loop_runs(args.config, args.jobs)
+
+    controllers = list(_core.controller_types())
+    print("friction sweep ...", flush=True)
+    frictions = {f"μ = {mu:g}": [f"mujoco.floor_friction={mu!r}"] for mu in FRICTIONS}
+    result["friction"] = _sweep(circular, controllers, frictions, args.jobs)
+    worst = simulate(circular, "fixed", {"mujoco.floor_friction": FRICTIONS[-1]})
+    mjfig.engine_figure(worst, f"circular, fixed, μ = {FRICTIONS[-1]:g}").savefig(
+        os.path.join(out, "friction_lowest.png"), dpi=DPI)
+
+    print("payload ...", flush=True)
+    payloads = {name: [f"mujoco.payload.mass={m!r}", f"mujoco.payload.offset=[{o[0]!r}, {o[1]!r}, {o[2]!r}]"]
+                for name, (m, o) in PAYLOADS.items()}
+    result["payload"] = _sweep(circular, controllers, payloads, args.jobs)
+    robot = _core.load_scenario(circular).plant.robot
+    result["payload_static"] = {name: static_normal_forces(robot, None, m, o) for name, (m, o) in PAYLOADS.items()}
+
+    print("hand-written robot ...", flush=True)
+    user = os.path.join(os.path.dirname(args.config), "robots", "small_wheels.xml")
+    user_scenario = os.path.join(os.path.dirname(args.config), "robots", "small_wheels.yaml")
+    result["user_robot"] = [engine_run((user_scenario, c, [], {"model": user})) for c in controllers]
+    ur = simulate(user_scenario, "fixed", model=user)
+    mjfig.engine_figure(ur, "small_wheels.xml (hand-written), circular, fixed").savefig(
+        os.path.join(out, "user_robot.png"), dpi=DPI)
+    result["seconds"] = time.perf_counter() - t0
+
+    with open(os.path.join(out, "mujoco.json"), "w", encoding="utf-8") as f:
+        json.dump(result, f, indent=2, default=float)
+        f.write("\n")
+    with open(os.path.join(out, "report.md"), "w", encoding="utf-8") as f:
+        f.write("\n".join(render_full(result)) + "\n")
+    print(f"mujoco report: {os.path.join(out, 'report.md')} ({result['seconds']:.0f} s)")
+    return 0
+
+
+def render_full(result: Dict[str, Any]) -> List[str]:
+    L = [f"# The controllers against MuJoCo ({result['engine']})", "",
+         "Generated by `make mujoco-report` (`python -m backstep.mujoco.report --out out/mujoco`).", "",
+         "## Open loop: the generated model against the planar plant", "",
+         "The same wheel torques (two biased sines, `report.open_loop_torque`) held over each 10 ms period, 4 s, "
+         "on the generated model and on backstep.Plant; max |difference| / max |plant| of v and ω.", "",
+         "| scenario | engine timestep [s] | v | ω | max \\|v\\| [m/s] | max \\|ω\\| [rad/s] |", "|---|---|---|---|---|---|"]
+    for sc, rows in result["open_loop"].items():
+        for r in rows:
+            L.append(f"| {sc} | {r['timestep']:g} | {r['v_error']:.2e} | {r['omega_error']:.2e} | {r['v_max']:.3g} | "
+                     f"{r['omega_max']:.3g} |")
+    L += ["", "![open loop](open_loop.png)", "", "## Closed loop: the comparison on MuJoCo", ""]
+    L += agreement_words(result["closed_loop"]) + [""] + closed_loop_table(result["closed_loop"])
+    L += ["", "## Floor friction (circular, paper gains)", "",
+          "The controllers assume no slip; the floor's μ goes from 1 to 0.1. Converged: steady-state RMS "
+          "position error below 0.05 m.", ""]
+    L += _sweep_table(result["friction"], "floor") + ["", "![lowest friction](friction_lowest.png)", ""]
+    L += ["## A payload that moves the centre of mass (circular, paper gains)", "",
+          "Static loads from the rigid-body moment balance (model.static_normal_forces), N right / left / caster:", ""]
+    for name, (nr, nl, nc) in result["payload_static"].items():
+        L.append(f"- {name}: {nr:.1f} / {nl:.1f} / {nc:.1f}" + (" (cannot rest on its caster)" if nc < 0 else ""))
+    L += [""] + _sweep_table(result["payload"], "payload") + [""]
+    L += ["## A hand-written robot (config/robots/small_wheels.xml)", "",
+          "Wheels of 7 cm radius on a 0.19 m half-track, named joints with outward axes, geared motors "
+          "(config/robots/small_wheels.yaml is the scenario with the matching nominal robot).", ""]
+    rows = [dict(r, setting="small_wheels") for r in result["user_robot"]]
+    L += _sweep_table(rows, "robot") + ["", "![hand-written robot](user_robot.png)", ""]
+    return L
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

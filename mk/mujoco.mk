@@ -1,0 +1,27 @@
+# backstep.mujoco: the controllers against the MuJoCo physics engine (bindings/python/backstep/mujoco/).
+#
+#   make mujoco-install   MuJoCo from PyPI into .venv (the package's [mujoco] extra); `make test`
+#                         and `make demo` need it (tests/python/test_mujoco.py, report.md's MuJoCo section)
+#   make mujoco-report    every MuJoCo figure of the README -> out/mujoco/report.md, mujoco.json, *.png
+#                         (open loop by timestep, the closed-loop table, friction sweep, payloads,
+#                         the hand-written robot of config/robots/); about 5 minutes on 2 cores
+#
+# MUJOCO_SPEC pins the PyPI requirement (the one of pyproject.toml's [mujoco] extra).
+
+MUJOCO_SPEC ?= mujoco>=3.2
+MUJOCO_STAMP := $(VENV)/.backstep-mujoco
+MUJOCO_OUT ?= out/mujoco
+
+.PHONY: mujoco-install mujoco-report
+
+$(MUJOCO_STAMP): | $(PY)
+	$(PIP) install -q "$(MUJOCO_SPEC)"
+	@touch $@
+
+mujoco-install: $(MUJOCO_STAMP)
+
+mujoco-report: python mujoco-install
+	$(PY) -m backstep.mujoco.report --config config/paper.yaml --out $(MUJOCO_OUT)
+
+python-test: mujoco-install
+demo: mujoco-install

@@ -1,0 +1,145 @@
+"""backstep.mujoco against the real MuJoCo: the generated model agrees with the planar plant,
+the loop gives the core's result object, bad models and keys give one clear error.
+Short runs only (the whole file takes a few seconds)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+import backstep  # noqa: E402
+from backstep import mujoco as bm  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = ROOT / "config" / "scenarios"
+ROBOTS = ROOT / "config" / "robots"
+
+
+def _torque(t):
+    return (0.9 * math.sin(2 * math.pi * 0.5 * t) + 0.25, 0.9 * math.sin(2 * math.pi * 0.3 * t + 0.5) + 0.25)
+
+
+@pytest.mark.parametrize("scenario", ["circular", "circular_mismatch"])
+def test_open_loop_agrees_with_the_plant_and_converges_with_the_timestep(scenario):
+    # circular_mismatch: wheel friction (joint damping) and a torque disturbance on both sides.
+    path = SCENARIOS / f"{scenario}.yaml"
+    coarse = bm.open_loop(path, _torque, timestep=2e-4, overrides={"duration": 1.5})
+    fine = bm.open_loop(path, _torque, timestep=1e-4, overrides={"duration": 1.5})
+    assert np.max(np.abs(fine.plant[:, 3])) > 0.2 and np.max(np.abs(fine.plant[:, 4])) > 0.5  # it really moves
+    assert fine.v_error < 1e-3 and fine.omega_error < 1e-3, (fine.v_error, fine.omega_error)
+    # First-order engine: half the step, about half the difference (a model error would not fall).
+    assert fine.v_error < 0.7 * coarse.v_error and fine.omega_error < 0.7 * coarse.omega_error
+    # The pose follows too.
+    assert np.max(np.hypot(fine.engine[:, 0] - fine.plant[:, 0], fine.engine[:, 1] - fine.plant[:, 1])) < 1e-3
+
+
+def test_normal_forces_at_rest_are_the_moment_balance():
+    robot = backstep.RobotParams()
+    payload, offset = 3.0, (0.12, 0.1, 0.2)
+    engine = bm.EngineRobot.from_xml(bm.generate_mjcf(robot, payload_mass=payload, payload_offset=offset))
+    engine.reset()
+    engine.state()
+    e = engine.extras()
+    expected = bm.static_normal_forces(robot, None, payload, offset)
+    assert np.allclose(e[4:7], expected, rtol=2e-3), (e[4:7], expected)
+    assert abs(e[2]) < 1e-4 and abs(e[3]) < 1e-4  # level at rest
+
+
+def test_closed_loop_is_backstep_simulate_on_the_engine(tmp_path):
+    over = {"duration": 6.0}
+    r = bm.simulate(SCENARIOS / "circular.yaml", "fixed", over)
+    plant = backstep.simulate(SCENARIOS / "circular.yaml", "fixed", over)
+    assert type(r) is type(plant) and r.engine.startswith("mujoco") and plant.engine == ""
+    assert r.log.rows == plant.log.rows
+    iae, iae_p = r.metrics["position_iae_m_s"], plant.metrics["position_iae_m_s"]
+    assert abs(iae - iae_p) / iae_p < 0.02, (iae, iae_p)
+    assert set(r.metrics) == set(plant.metrics)
+    # The metrics are the core's, of this log: recompute with the bound accumulator.
+    acc = backstep.MetricsAccumulator(0.01, 6.0)
+    for k in range(r.log.rows):
+        L = {c: r.log[c][k] for c in ("t", "e_x", "e_y", "e_theta", "v", "omega", "omega_c", "tau_r", "tau_l")}
+        acc.add(L["t"], [L["e_x"], L["e_y"], L["e_theta"]], [L["v"], L["omega"]], L["omega_c"],
+                [L["tau_r"], L["tau_l"]], bool(int(r.log["status"][k]) & int(backstep.Status.torque_saturated)))
+    assert acc.result().position_iae == pytest.approx(iae, rel=1e-12)
+    for col in bm.EXTRA_COLUMNS:
+        assert col in r.log and col in r.units
+    assert np.nanmax(r.log["slip_r"]) < 0.05  # μ = 1 holds a 0.5 m/s circle
+    r.write_log_csv(tmp_path / "log.csv")
+    header = (tmp_path / "log.csv").read_text().splitlines()[0].split(",")
+    assert header == list(backstep.log_column_names) + list(bm.EXTRA_COLUMNS)
+    data = np.loadtxt(tmp_path / "log.csv", delimiter=",", skiprows=1)
+    assert np.array_equal(data[:, :24], r.log.array)
+    r.write_metrics_json(tmp_path / "metrics.json")
+    assert json.loads((tmp_path / "metrics.json").read_text())["metrics"]["position_iae_m_s"] == iae
+
+
+def test_wheel_inertia_that_no_rigid_body_has_is_an_error():
+    robot = backstep.RobotParams()
+    robot.wheel_diameter_inertia = robot.wheel_spin_inertia / 2 * (1 - 4e-7)  # the core's tolerance admits it
+    robot.validate()
+    with pytest.raises(bm.ModelError, match=r"wheel_spin_inertia.*I_m \+ I_m >= I_w"):
+        bm.generate_mjcf(robot)
+
+
+def test_a_hand_written_robot_runs_through_the_same_loop():
+    model = ROBOTS / "small_wheels.xml"
+    names = dict(right_wheel="drive_R", left_wheel="drive_L", base="base_link")
+    engine = bm.EngineRobot.from_file(model, **names)
+    assert engine.half_track == pytest.approx(0.19)
+    assert (engine.right.sign, engine.left.sign) == (-1.0, 1.0)  # its right axis points outwards
+    assert engine.right.torque_per_ctrl == 2.0
+    r = bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", {"duration": 8.0}, model=model, **names)
+    e = np.hypot(r.log["e_x"], r.log["e_y"])
+    assert e[-100:].max() < 0.05 < e[:50].max()  # starts off the circle, is on it at the end
+    assert r.faults == 0
+
+
+def test_a_missing_joint_name_is_one_clear_error():
+    with pytest.raises(bm.ModelError) as e:
+        bm.EngineRobot.from_file(ROBOTS / "small_wheels.xml", right_wheel="right_wheel", left_wheel="drive_L",
+                                 base="base_link")
+    msg = str(e.value)
+    assert "small_wheels.xml" in msg and "'right_wheel'" in msg and "wheel_R_joint" in msg and "drive_R" in msg
+    with pytest.raises(bm.ModelError, match="base body 'chassis'.*base_link"):
+        bm.EngineRobot.from_file(ROBOTS / "small_wheels.xml", right_wheel="drive_R", left_wheel="drive_L")
+
+
+def test_mujoco_keys_are_validated_by_the_loader():
+    cfg = backstep.load_scenario(SCENARIOS / "circular.yaml", {"mujoco.floor_friction": 0.3, "mujoco.timestep": 0.002,
+                                                               "mujoco.payload.mass": 2,
+                                                               "mujoco.payload.offset": [0.1, 0, 0.2]})
+    assert (cfg.mujoco.floor_friction, cfg.mujoco.timestep, cfg.mujoco.payload_mass) == (0.3, 0.002, 2.0)
+    assert list(cfg.mujoco.payload_offset) == [0.1, 0.0, 0.2]
+    assert backstep.ScenarioConfig().mujoco.engine_timestep(0.0025) == pytest.approx(0.0025 / 3)
+    with pytest.raises(backstep.ConfigError, match=r"mujoco\.timestep = 0\.003: expected a divisor"):
+        backstep.load_scenario(SCENARIOS / "circular.yaml", {"mujoco.timestep": 0.003})
+    with pytest.raises(backstep.ConfigError, match=r"mujoco\.payload\.mass = -1"):
+        backstep.load_scenario(SCENARIOS / "circular.yaml", {"mujoco.payload.mass": -1})
+    with pytest.raises(backstep.ConfigError, match=r"mujoco\.floor_friction = 0"):
+        backstep.load_scenario(SCENARIOS / "circular.yaml", {"mujoco.floor_friction": 0})
+
+
+def test_command_line(tmp_path):
+    out = tmp_path / "run"
+    p = subprocess.run([sys.executable, "-m", "backstep", "mujoco", str(SCENARIOS / "linear.yaml"), "--controller",
+                        "fixed", "--set", "duration=2", "--out", str(out)], capture_output=True, text=True,
+                       cwd=ROOT, timeout=120)
+    assert p.returncode == 0, p.stderr
+    for f in ("log.csv", "metrics.json", "fig_overlay.png", "fig_engine.png"):
+        assert (out / f).is_file(), f
+    assert "planar plant" in p.stdout
+    bad = subprocess.run([sys.executable, "-m", "backstep", "mujoco", str(ROBOTS / "small_wheels.yaml"), "--model",
+                          str(ROBOTS / "small_wheels.xml"), "--out", str(out)], capture_output=True, text=True,
+                         cwd=ROOT, timeout=120)
+    assert bad.returncode == 2
+    lines = bad.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("backstep: error: ") and "right wheel 'right_wheel'" in lines[0]
