@@ -8,13 +8,15 @@
 #
 # MUJOCO_SPEC pins the PyPI requirement (the one of pyproject.toml's [mujoco] extra).
 
+# (mk/*.mk are read in name order, before python.mk: its VENV default, repeated.)
+VENV ?= .venv
 MUJOCO_SPEC ?= mujoco>=3.2
 MUJOCO_STAMP := $(VENV)/.backstep-mujoco
 MUJOCO_OUT ?= out/mujoco
 
 .PHONY: mujoco-install mujoco-report
 
-$(MUJOCO_STAMP): | $(PY)
+$(MUJOCO_STAMP): | $(VENV)/bin/python
 	$(PIP) install -q "$(MUJOCO_SPEC)"
 	@touch $@
 

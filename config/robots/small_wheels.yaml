@@ -24,3 +24,7 @@ robot:
   wheel_radius: 0.07              # R [m]
   half_track: 0.19                # L [m]
   com_offset: -0.03               # d [m]: behind the axle
+controller:
+  wheel_pd:
+    # The wheels' traction limit is mu N R = 0.9 x 53 N x 0.07 m = 3.3 N m: above it they skid.
+    torque_max: 2.5               # per-wheel |tau| limit [N m]

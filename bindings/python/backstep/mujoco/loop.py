@@ -44,8 +44,8 @@ def _steps_per_period(cfg: _core.ScenarioConfig, timestep: float, source: str) -
 
 
 def make_robot(cfg: _core.ScenarioConfig, model: Optional[ModelPath] = None, *, right_wheel: str = RIGHT_WHEEL,
-               left_wheel: str = LEFT_WHEEL, base: str = BASE_BODY,
-               geometry: Optional[Geometry] = None) -> EngineRobot:
+               left_wheel: str = LEFT_WHEEL, base: str = BASE_BODY, geometry: Optional[Geometry] = None,
+               contact_time_constant: Optional[float] = None) -> EngineRobot:
     """The engine's robot for a scenario: generated from its plant (model None) or loaded from an
     MJCF file with its wheel joints (or actuators) and base body named.
 
@@ -54,7 +54,8 @@ def make_robot(cfg: _core.ScenarioConfig, model: Optional[ModelPath] = None, *, 
     model's own) and adds mujoco.payload to its base body.
     """
     if model is None:
-        return EngineRobot.from_xml(scenario_mjcf(cfg, geometry), source=f"<generated model of {cfg.name}>")
+        return EngineRobot.from_xml(scenario_mjcf(cfg, geometry, contact_time_constant),
+                                    source=f"<generated model of {cfg.name}>")
     robot = EngineRobot.from_file(model, right_wheel=right_wheel, left_wheel=left_wheel, base=base)
     mj = cfg.mujoco
     own = robot.model.opt.timestep
@@ -133,22 +134,25 @@ def _check_engine(robot: EngineRobot, t: float) -> None:
     # MuJoCo resets its data on a diverged acceleration and warns: that would be a silent jump.
     bad = robot.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number
     if bad or not np.all(np.isfinite(robot.data.qpos)):
-        raise RuntimeError(f"{robot.source}: the engine diverged before t = {t:.4g} s (unstable acceleration); "
-                           f"try a smaller mujoco.timestep")
+        raise RuntimeError(f"{robot.source}: the engine diverged before t = {t:.4g} s (MuJoCo: unstable "
+                           f"acceleration; a wheel skidding over its traction limit, or too long a mujoco.timestep)")
 
 
 def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overrides: Overrides = None, *,
              model: Optional[ModelPath] = None, right_wheel: str = RIGHT_WHEEL, left_wheel: str = LEFT_WHEEL,
-             base: str = BASE_BODY, geometry: Optional[Geometry] = None) -> SimulationResult:
+             base: str = BASE_BODY, geometry: Optional[Geometry] = None,
+             contact_time_constant: Optional[float] = None) -> SimulationResult:
     """backstep.simulate with MuJoCo in the plant's place; returns the same SimulationResult.
 
     scenario, controller, overrides: as backstep.simulate. model: an MJCF file (default: generated
     from the scenario's plant); right_wheel, left_wheel: its wheel joints or actuators; base: its
     base body. The log has the core's columns plus EXTRA_COLUMNS (slip_r, slip_l, pitch, roll,
-    normal_r, normal_l, normal_other). Raises ConfigError / ModelError (ValueErrors) for bad input.
+    normal_r, normal_l, normal_other). geometry, contact_time_constant: of the generated model
+    (model.generate_mjcf). Raises ConfigError / ModelError (ValueErrors) for bad input.
     """
     cfg = scenario_config(scenario, overrides)
-    robot = make_robot(cfg, model, right_wheel=right_wheel, left_wheel=left_wheel, base=base, geometry=geometry)
+    robot = make_robot(cfg, model, right_wheel=right_wheel, left_wheel=left_wheel, base=base, geometry=geometry,
+                       contact_time_constant=contact_time_constant)
     return run_loop(cfg, robot, controller)
 
 

@@ -18,7 +18,8 @@ The model is the planar plant's robot made solid (MATH.md "Dynamics"):
   ahead of A (negative: behind), level with the wheels' contact points;
 - the floor: a plane with sliding friction mu (the floor's friction decides
   every wheel contact), elliptic friction cones, and stiff contacts:
-  solref time constant 2 x the timestep (MuJoCo's smallest stable value),
+  solref time constant 2 x the timestep (MuJoCo's smallest stable value;
+  ``contact_time_constant`` to choose another),
   solimp (0.99, 0.999, 1 mm), impratio 10 and the no-slip solver, so that a
   wheel within its friction cone does not creep;
 - an optional point-mass payload fixed to the chassis at an offset from A.
@@ -117,12 +118,14 @@ def _vec(*v: float) -> str:
 def generate_mjcf(robot: _core.RobotParams, *, viscous_friction: float = 0.0, floor_friction: float = 1.0,
                   timestep: float = 0.001, payload_mass: float = 0.0,
                   payload_offset: Sequence[float] = (0.0, 0.0, 0.0), geometry: Optional[Geometry] = None,
-                  name: str = "backstep_diff_drive") -> str:
+                  contact_time_constant: Optional[float] = None, name: str = "backstep_diff_drive") -> str:
     """The MJCF text of the robot (see the module's docstring for what is where).
 
     viscous_friction is b_w [N m s/rad] (plant.friction.viscous), floor_friction mu,
-    timestep the engine's step [s], payload_* a point mass [kg] at [forward, left, up] from A [m].
-    Raises ModelError for a robot no rigid body could be.
+    timestep the engine's step [s], payload_* a point mass [kg] at [forward, left, up] from A [m],
+    contact_time_constant the contacts' solref time constant [s] (default 2 x timestep, the stiffest
+    MuJoCo integrates stably; MuJoCo's own default is 0.02). Raises ModelError for a robot no rigid
+    body could be.
     """
     _check_robot(robot)
     g = geometry_of(robot, geometry)
@@ -141,8 +144,12 @@ def generate_mjcf(robot: _core.RobotParams, *, viscous_friction: float = 0.0, fl
     d, h = robot.com_offset, g.chassis_height
     i_pitch_roll = i_c / 2 + m_c * h * h / 12
     side = math.sqrt(6 * i_c / m_c)  # the square footprint whose yaw inertia is I_c
-    # Contacts as stiff as MuJoCo integrates stably at this timestep.
-    solref = _vec(2 * timestep, 1.0)
+    # Contacts as stiff as MuJoCo integrates stably at this timestep, unless asked otherwise.
+    tc = 2 * timestep if contact_time_constant is None else float(contact_time_constant)
+    if not (math.isfinite(tc) and tc >= 2 * timestep * (1 - 1e-12)):
+        raise ModelError(f"contact_time_constant = {tc}: expected >= 2 x the timestep = {2 * timestep:g} s "
+                         f"(MuJoCo would raise it there silently)")
+    solref = _vec(tc, 1.0)
     solimp = "0.99 0.999 0.001"
     wheel_inertia = _vec(robot.wheel_diameter_inertia, robot.wheel_spin_inertia, robot.wheel_diameter_inertia)
 
@@ -199,14 +206,15 @@ def generate_mjcf(robot: _core.RobotParams, *, viscous_friction: float = 0.0, fl
 """
 
 
-def scenario_mjcf(cfg: _core.ScenarioConfig, geometry: Optional[Geometry] = None) -> str:
+def scenario_mjcf(cfg: _core.ScenarioConfig, geometry: Optional[Geometry] = None,
+                  contact_time_constant: Optional[float] = None) -> str:
     """The MJCF of a scenario's simulated robot (its plant: plant.robot, plant.friction.viscous) with
     the scenario's mujoco.* settings (floor friction, timestep, payload)."""
     mj = cfg.mujoco
     return generate_mjcf(cfg.plant.robot, viscous_friction=cfg.plant.friction.viscous,
                          floor_friction=mj.floor_friction, timestep=mj.engine_timestep(cfg.control_period),
                          payload_mass=mj.payload_mass, payload_offset=list(mj.payload_offset), geometry=geometry,
-                         name=f"backstep_{cfg.name}")
+                         contact_time_constant=contact_time_constant, name=f"backstep_{cfg.name}")
 
 
 def static_normal_forces(robot: _core.RobotParams, geometry: Optional[Geometry] = None, payload_mass: float = 0.0,
@@ -220,4 +228,4 @@ def static_normal_forces(robot: _core.RobotParams, geometry: Optional[Geometry] 
     n_caster = GRAVITY * (robot.chassis_mass * robot.com_offset + mp * xp) / g.caster_offset
     wheels = weight - n_caster
     n_left = (wheels + GRAVITY * mp * yp / robot.half_track) / 2
-    return wheels - n_left, n_left, n_caster
+    return float(wheels - n_left), float(n_left), float(n_caster)

@@ -41,6 +41,7 @@ PAYLOADS = {
     "4 kg to the left": (4.0, (0.05, 0.15, 0.10)),
 }
 OFF_CASTER = 1e-6  # [N] a support load below this is "off the floor"
+SOFT_CONTACT = 0.02  # [s] MuJoCo's default contact time constant (the generated model's is 2 timesteps)
 
 
 def open_loop_torque(t: float) -> Tuple[float, float]:
@@ -74,7 +75,7 @@ def engine_run(args: Tuple[str, str, Sequence[str], Dict[str, Any]]) -> Dict[str
 
     path, controller, overrides, kw = args
     plant = plant_simulate(path, controller, list(overrides))
-    out = {"scenario": plant.scenario, "controller": controller, "overrides": list(overrides),
+    out = {"scenario": plant.scenario, "path": path, "controller": controller, "overrides": list(overrides),
            "iae_plant": plant.metrics["position_iae_m_s"], "status": "ok"}
     t0 = time.perf_counter()
     try:
@@ -112,6 +113,33 @@ def closed_loop_runs(config_path: str, jobs: int = 2, extra_overrides: Sequence[
     return runs
 
 
+def traction_torque(path: str, overrides: Sequence[str] = ()) -> float:
+    """mu N R [N m]: the largest wheel torque the lighter-loaded wheel of the scenario's robot
+    transmits at rest without skidding (static loads of model.static_normal_forces)."""
+    from .. import _core
+    from .model import static_normal_forces
+
+    cfg = _core.load_scenario(path, list(overrides))
+    mj = cfg.mujoco
+    n_r, n_l, _ = static_normal_forces(cfg.plant.robot, None, mj.payload_mass, list(mj.payload_offset))
+    return float(mj.floor_friction * min(n_r, n_l) * cfg.plant.robot.wheel_radius)
+
+
+def below_traction(runs: Sequence[Dict[str, Any]], jobs: int) -> List[Dict[str, Any]]:
+    """The runs that missed 2 % (or diverged) again, with controller.wheel_pd.torque_max at three
+    quarters of the traction torque (a wheel's load moves by about that much in a turn)."""
+    redo = [r for r in runs if r["status"] != "ok" or abs(r["relative"]) > 0.02]
+    work = []
+    for r in redo:
+        limit = round(0.75 * float(traction_torque(r["path"], r["overrides"])), 2)
+        work.append((r["path"], r["controller"], r["overrides"] + [f"controller.wheel_pd.torque_max={limit!r}"], {}))
+    again = _pool_map(engine_run, work, jobs)
+    for r, old in zip(again, redo):
+        r["gain_set"] = old["gain_set"]
+        r["torque_limit"] = float(r["overrides"][-1].split("=")[1])
+    return again
+
+
 def _overlay(path: str, controller: str, overrides: Sequence[str], out_png: str, **kw) -> None:
     from .. import simulate as plant_simulate
     from .figures import DPI, overlay_figure
@@ -135,17 +163,21 @@ def demo_section(config: Any, out_dir: str, jobs: int = 2, echo: Callable[[str],
     runs = _pool_map(engine_run, work, jobs)
     for r in runs:
         r["gain_set"] = gain_set_of[tuple(r["overrides"])]
+    limited = below_traction(runs, jobs)
     figures = {}
     first_gs, first_ov = next(iter(config.gain_sets.items()))
     for sc in config.scenarios:
         stem = os.path.splitext(os.path.basename(sc.path))[0]
         png = os.path.join("mujoco", f"overlay_{stem}.png")
-        _overlay(sc.path, config.controllers[0], config.overrides + first_ov, os.path.join(out_dir, png))
-        figures[stem] = png
+        try:
+            _overlay(sc.path, config.controllers[0], config.overrides + first_ov, os.path.join(out_dir, png))
+            figures[stem] = png
+        except RuntimeError:  # diverged: the table says so
+            pass
     seconds = time.perf_counter() - t0
     echo(f"  mujoco: {len(runs)} runs on {engine_name()} beside the plant  {seconds:5.1f} s")
-    return {"engine": engine_name(), "runs": runs, "figures": figures, "controller": config.controllers[0],
-            "gain_set": first_gs, "seconds": seconds}
+    return {"engine": engine_name(), "runs": runs, "limited": limited, "figures": figures,
+            "controller": config.controllers[0], "gain_set": first_gs, "seconds": seconds}
 
 
 def _fmt(v: Optional[float], spec: str = ".4g") -> str:
@@ -200,6 +232,21 @@ def render_section(summary: Dict[str, Any]) -> List[str]:
         lines.append("")
     lines += closed_loop_table(mj["runs"])
     lines.append("")
+    lines += limited_section(mj.get("limited") or [])
+    return lines
+
+
+def limited_section(limited: Sequence[Dict[str, Any]]) -> List[str]:
+    if not limited:
+        return []
+    lines = ["Those runs again with the wheel torque limited below the wheels' traction "
+             f"(`controller.wheel_pd.torque_max` = {limited[0]['torque_limit']:g} N m, three quarters of μ N R at "
+             "rest): the controllers command more torque than the floor can take, so the wheels skid, and a "
+             "skidding wheel chatters on its contact in MuJoCo (it leaves the floor for steps at a time while "
+             "the controller, which sees the body's velocity and not the wheel's, keeps its torque on). Below "
+             "the traction limit:", ""]
+    lines += agreement_words(limited)
+    lines += [""] + closed_loop_table(limited) + [""]
     return lines
 
 
@@ -214,6 +261,28 @@ def open_loop_study(scenario: str, timesteps: Sequence[float] = OPEN_LOOP_TIMEST
         rows.append({"timestep": dt, "v_error": ol.v_error, "omega_error": ol.omega_error,
                      "v_max": float(np.max(np.abs(ol.plant[:, 3]))), "omega_max": float(np.max(np.abs(ol.plant[:, 4])))})
     return rows
+
+
+def sliding_hop(time_constant: float, timestep: float = 1e-3, radius: float = 0.095, spin: float = 50.0,
+                friction: float = 1.0) -> float:
+    """How high [m] MuJoCo lets a ball (a lone tyre, 1 kg) rise off the floor in the 0.3 s after it
+    is set spinning at `spin` [rad/s] on it, skidding: the height a skidding wheel's contact gains
+    from the engine's contact model (a real ball stays on the floor)."""
+    import mujoco
+
+    xml = f"""<mujoco><option timestep="{timestep!r}" cone="elliptic"/><worldbody>
+      <geom type="plane" size="0 0 1" friction="{friction!r} 0 0" solref="{time_constant!r} 1"/>
+      <body pos="0 0 {radius!r}"><freejoint/><geom type="sphere" size="{radius!r}" mass="1"
+        solref="{time_constant!r} 1"/></body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, nstep=int(round(0.3 / timestep)))
+    d.qvel[4] = -spin
+    top = 0.0
+    for _ in range(int(round(0.3 / timestep))):
+        mujoco.mj_step(m, d)
+        top = max(top, float(d.qpos[2]) - radius)
+    return top
 
 
 def _sweep(path: str, controllers: Sequence[str], settings: Dict[str, List[str]], jobs: int,
@@ -271,11 +340,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     print("closed loop ...", flush=True)
     result["closed_loop"] = closed_loop_runs(args.config, args.jobs)
+    result["closed_loop_limited"] = below_traction(result["closed_loop"], args.jobs)
 
     controllers = list(_core.controller_types())
     print("friction sweep ...", flush=True)
     frictions = {f"μ = {mu:g}": [f"mujoco.floor_friction={mu!r}"] for mu in FRICTIONS}
     result["friction"] = _sweep(circular, controllers, frictions, args.jobs)
+    result["friction_soft"] = _sweep(circular, controllers, frictions, args.jobs,
+                                     {"contact_time_constant": SOFT_CONTACT})
+    result["hop"] = {str(tc): sliding_hop(tc) for tc in (2e-3, SOFT_CONTACT)}
     worst = simulate(circular, "fixed", {"mujoco.floor_friction": FRICTIONS[-1]})
     mjfig.engine_figure(worst, f"circular, fixed, μ = {FRICTIONS[-1]:g}").savefig(
         os.path.join(out, "friction_lowest.png"), dpi=DPI)
@@ -317,11 +390,18 @@ def render_full(result: Dict[str, Any]) -> List[str]:
             L.append(f"| {sc} | {r['timestep']:g} | {r['v_error']:.2e} | {r['omega_error']:.2e} | {r['v_max']:.3g} | "
                      f"{r['omega_max']:.3g} |")
     L += ["", "![open loop](open_loop.png)", "", "## Closed loop: the comparison on MuJoCo", ""]
-    L += agreement_words(result["closed_loop"]) + [""] + closed_loop_table(result["closed_loop"])
+    L += agreement_words(result["closed_loop"]) + [""] + closed_loop_table(result["closed_loop"]) + [""]
+    L += limited_section(result["closed_loop_limited"])
     L += ["", "## Floor friction (circular, paper gains)", "",
           "The controllers assume no slip; the floor's μ goes from 1 to 0.1. Converged: steady-state RMS "
           "position error below 0.05 m.", ""]
     L += _sweep_table(result["friction"], "floor") + ["", "![lowest friction](friction_lowest.png)", ""]
+    hop = result["hop"]
+    L += [f"Where a wheel skids, the engine itself stops being a model of the floor: a lone ball of the tyre's "
+          f"radius set spinning at 50 rad/s on a floor of μ = 1 rises {1000 * hop['0.002']:.1f} mm off it with the "
+          f"generated model's stiff contacts (time constant 2 ms) and {1000 * hop[str(SOFT_CONTACT)]:.1f} mm with "
+          f"MuJoCo's default 20 ms (`report.sliding_hop`). The same sweep with the softer contacts:", ""]
+    L += _sweep_table(result["friction_soft"], "floor (20 ms contacts)") + [""]
     L += ["## A payload that moves the centre of mass (circular, paper gains)", "",
           "Static loads from the rigid-body moment balance (model.static_normal_forces), N right / left / caster:", ""]
     for name, (nr, nl, nc) in result["payload_static"].items():
