@@ -9,7 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'Plant', 'PlantParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'MujocoConfig', 'NnComputedTorqueLoop', 'Plant', 'PlantParams', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -1491,6 +1491,50 @@ class ExcitationParams:
     @turn_amplitude.setter
     def turn_amplitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class MujocoConfig:
+    """
+    What only a physics engine has (the `mujoco:` section, backstep.mujoco).
+    """
+    def __init__(self) -> None:
+        ...
+    def engine_timestep(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The step the engine takes [s]: timestep, or the longest divisor of the control period <= 1 ms.
+        """
+    def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def floor_friction(self) -> float:
+        """
+        mu, sliding friction between the wheels and the floor
+        """
+    @floor_friction.setter
+    def floor_friction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def payload_mass(self) -> float:
+        """
+        [kg] a point mass fixed to the chassis; 0 = none
+        """
+    @payload_mass.setter
+    def payload_mass(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def payload_offset(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [m] its position from A: [forward, left, up]
+        """
+    @payload_offset.setter
+    def payload_offset(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def timestep(self) -> float:
+        """
+        the engine's step [s], a divisor of the control period; 0: auto
+        """
+    @timestep.setter
+    def timestep(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ScenarioConfig:
     """
     A whole scenario, as a YAML file describes it. Fields are editable; build one with load_scenario(path), paper_scenario(name) or ScenarioConfig().
@@ -1543,6 +1587,14 @@ class ScenarioConfig:
         """
     @initial_velocity.setter
     def initial_velocity(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def mujoco(self) -> MujocoConfig:
+        """
+        the physics engine's settings (backstep.mujoco only)
+        """
+    @mujoco.setter
+    def mujoco(self, arg0: MujocoConfig) -> None:
         ...
     @property
     def plant(self) -> PlantParams:
@@ -1738,6 +1790,75 @@ class ScenarioRunFloat:
         """
         [x, y, theta, v, omega] now
         """
+class RecordedRun:
+    """
+    The log of a closed loop run outside the core (e.g. against a physics engine), with the same attributes as ScenarioRun: its metrics, metrics_json and write_log_csv are the core's. Optional extra columns follow the core's 24 in log.csv.
+    """
+    def __init__(self, config: ScenarioConfig, controller: str, log: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], faults: typing.SupportsInt | typing.SupportsIndex = 0, extra_columns: collections.abc.Sequence[str] = [], extra_units: collections.abc.Sequence[str] = [], extra: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, engine: str = '') -> None:
+        """
+        Copy a (rows x 24) log in the columns of log_column_names (and a (rows x k) array of extra columns). Raises ValueError for a shape that does not fit.
+        """
+    def __repr__(self) -> str:
+        ...
+    def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
+        """
+        The metrics of the log (the core's).
+        """
+    def metrics_json(self, indent: typing.SupportsInt | typing.SupportsIndex = -1) -> str:
+        """
+        The metrics as the CLI's metrics.json text.
+        """
+    def write_log_csv(self, path: os.PathLike | str | bytes) -> None:
+        """
+        The log as the CLI's log.csv, the extra columns after the core's.
+        """
+    @property
+    def config(self) -> ScenarioConfig:
+        """
+        A copy of the scenario it ran.
+        """
+    @property
+    def controller(self) -> str:
+        ...
+    @property
+    def done(self) -> bool:
+        ...
+    @property
+    def engine(self) -> str:
+        """
+        what the loop ran against (e.g. 'mujoco 4.0.1')
+        """
+    @property
+    def extra_columns(self) -> list[str]:
+        ...
+    @property
+    def extra_log(self) -> numpy.ndarray:
+        """
+        The extra columns: a read-only (rows x len(extra_columns)) array.
+        """
+    @property
+    def extra_units(self) -> list[str]:
+        ...
+    @property
+    def faults(self) -> int:
+        ...
+    @property
+    def log(self) -> numpy.ndarray:
+        """
+        The log: a read-only (rows x 24) array, columns log_column_names.
+        """
+    @property
+    def periods(self) -> int:
+        ...
+    @property
+    def rows(self) -> int:
+        ...
+    @property
+    def scalar(self) -> str:
+        ...
+    @property
+    def scenario(self) -> str:
+        ...
 def backstepping_params(scenario: ScenarioConfig) -> BacksteppingParams:
     """
     The back-stepping parameters of a scenario's controller.

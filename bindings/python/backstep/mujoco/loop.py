@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import math
 import os
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence, Union
+from typing import Callable, Iterator, List, Optional, Sequence, Union
 
 import mujoco
 import numpy as np
@@ -91,7 +92,6 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     """One scenario with one controller (None: the scenario's controller.type) against `robot`."""
     T = cfg.control_period
     n = _steps_per_period(cfg, robot.timestep, robot.source)
-    h = robot.timestep
     robot.reset(cfg.initial_pose, cfg.initial_velocity)
     trajectory = _core.make_trajectory(cfg.trajectory)
     ctrl = _core.make_controller(cfg, controller or "")
@@ -100,10 +100,21 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     periods = cfg.periods()
     log = np.empty((periods, _core.log_columns))
     extra = np.empty((periods, len(EXTRA_COLUMNS)))
-    zero = np.zeros(2)
-    faults = 0
     state = robot.state()
     ctrl.reset(state)
+    with _engine_warnings() as messages:
+        _loop(robot, ctrl, trajectory, disturbance if disturbed else None, periods, T, n, log, extra, messages)
+    faults = int(np.sum([_core.is_fault(_core.Status(int(s))) for s in log[:, -1]]))
+    run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
+                            engine=engine_name())
+    return SimulationResult(run)
+
+
+def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: float, n: int, log: np.ndarray,
+          extra: np.ndarray, messages: Sequence[str]) -> None:
+    h = robot.timestep
+    zero = np.zeros(2)
+    state = robot.state()
     for k in range(periods):
         t = k * T
         ref = trajectory.sample(t)
@@ -111,31 +122,44 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
         torque = out.torque
         if _core.is_fault(out.status):
             torque = zero
-            faults += 1
         pose = ref.pose
         log[k] = (t, state[0], state[1], state[2], pose[0], pose[1], pose[2], ref.v, ref.omega, *out.error,
                   state[3], state[4], *out.command, *torque, *out.gains, *out.velocity_error, int(out.status))
         extra[k] = robot.extras()
-        if disturbed:
+        if disturbance is not None:
             for i in range(n):
                 robot.apply_torque(torque + disturbance.at(t + i * h))
                 robot.step()
         else:
             robot.apply_torque(torque)
             robot.step(n)
-        _check_engine(robot, t + T)
+        _check_engine(robot, t + T, messages)
         state = robot.state()
-    run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
-                            engine=engine_name())
-    return SimulationResult(run)
 
 
-def _check_engine(robot: EngineRobot, t: float) -> None:
-    # MuJoCo resets its data on a diverged acceleration and warns: that would be a silent jump.
-    bad = robot.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number
+_DIVERGED = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+@contextmanager
+def _engine_warnings() -> Iterator[List[str]]:
+    """MuJoCo's warnings into a list while the loop runs (instead of stdout and a MUJOCO_LOG.TXT in
+    the working directory); the loop turns the ones that matter into an error."""
+    messages: List[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _check_engine(robot: EngineRobot, t: float, messages: Sequence[str]) -> None:
+    # MuJoCo resets its data on a diverged state and warns: that would be a silent jump.
+    bad = any(robot.data.warning[int(w)].number for w in _DIVERGED)
     if bad or not np.all(np.isfinite(robot.data.qpos)):
-        raise RuntimeError(f"{robot.source}: the engine diverged before t = {t:.4g} s (MuJoCo: unstable "
-                           f"acceleration; a wheel skidding over its traction limit, or too long a mujoco.timestep)")
+        said = f" ({messages[-1]})" if messages else ""
+        raise RuntimeError(f"{robot.source}: the engine diverged before t = {t:.4g} s{said}: a wheel skidding over "
+                           f"its traction limit, or too long a mujoco.timestep")
 
 
 def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overrides: Overrides = None, *,
@@ -192,14 +216,15 @@ def open_loop(scenario: ScenarioLike, torque: Callable[[float], Sequence[float]]
     x = np.array([*cfg.initial_pose, *cfg.initial_velocity], dtype=float)
     periods = cfg.periods()
     ts, engine, planar = np.arange(periods) * T, np.empty((periods, 5)), np.empty((periods, 5))
-    for k, t in enumerate(ts):
-        engine[k], planar[k] = robot.state(), x
-        tau = np.asarray(torque(float(t)), dtype=float)
-        for i in range(n):
-            robot.apply_torque(tau + disturbance.at(t + i * robot.timestep))
-            robot.step()
-        _check_engine(robot, t + T)
-        x, status = plant.step(x, tau, float(t), T, cfg.substeps)
-        if status != _core.Status.ok:
-            raise RuntimeError(f"plant.step at t = {t:g} s: {status}")
+    with _engine_warnings() as messages:
+        for k, t in enumerate(ts):
+            engine[k], planar[k] = robot.state(), x
+            tau = np.asarray(torque(float(t)), dtype=float)
+            for i in range(n):
+                robot.apply_torque(tau + disturbance.at(t + i * robot.timestep))
+                robot.step()
+            _check_engine(robot, t + T, messages)
+            x, status = plant.step(x, tau, float(t), T, cfg.substeps)
+            if status != _core.Status.ok:
+                raise RuntimeError(f"plant.step at t = {t:g} s: {status}")
     return OpenLoop(ts, engine, planar, robot.timestep)

@@ -349,9 +349,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result["friction_soft"] = _sweep(circular, controllers, frictions, args.jobs,
                                      {"contact_time_constant": SOFT_CONTACT})
     result["hop"] = {str(tc): sliding_hop(tc) for tc in (2e-3, SOFT_CONTACT)}
-    worst = simulate(circular, "fixed", {"mujoco.floor_friction": FRICTIONS[-1]})
-    mjfig.engine_figure(worst, f"circular, fixed, μ = {FRICTIONS[-1]:g}").savefig(
-        os.path.join(out, "friction_lowest.png"), dpi=DPI)
+    for mu in reversed(FRICTIONS):  # the slipperiest floor the fixed controller's run survives
+        try:
+            worst = simulate(circular, "fixed", {"mujoco.floor_friction": mu})
+        except RuntimeError:
+            continue
+        mjfig.engine_figure(worst, f"circular, fixed, μ = {mu:g}").savefig(os.path.join(out, "friction_lowest.png"),
+                                                                          dpi=DPI)
+        result["friction_figure_mu"] = mu
+        break
 
     print("payload ...", flush=True)
     payloads = {name: [f"mujoco.payload.mass={m!r}", f"mujoco.payload.offset=[{o[0]!r}, {o[1]!r}, {o[2]!r}]"]
@@ -395,7 +401,8 @@ def render_full(result: Dict[str, Any]) -> List[str]:
     L += ["", "## Floor friction (circular, paper gains)", "",
           "The controllers assume no slip; the floor's μ goes from 1 to 0.1. Converged: steady-state RMS "
           "position error below 0.05 m.", ""]
-    L += _sweep_table(result["friction"], "floor") + ["", "![lowest friction](friction_lowest.png)", ""]
+    L += _sweep_table(result["friction"], "floor") + ["", f"![circular, fixed, μ = {result.get('friction_figure_mu')}]"
+                                                         "(friction_lowest.png)", ""]
     hop = result["hop"]
     L += [f"Where a wheel skids, the engine itself stops being a model of the floor: a lone ball of the tyre's "
           f"radius set spinning at 50 rad/s on a floor of μ = 1 rises {1000 * hop['0.002']:.1f} mm off it with the "
