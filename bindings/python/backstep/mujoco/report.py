@@ -369,8 +369,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print("hand-written robot ...", flush=True)
     user = os.path.join(os.path.dirname(args.config), "robots", "small_wheels.xml")
     user_scenario = os.path.join(os.path.dirname(args.config), "robots", "small_wheels.yaml")
-    result["user_robot"] = [engine_run((user_scenario, c, [], {"model": user})) for c in controllers]
-    ur = simulate(user_scenario, "fixed", model=user)
+    names = {"model": user, "right_wheel": "drive_R", "left_wheel": "drive_L", "base": "base_link"}
+    result["user_robot"] = _pool_map(engine_run, [(user_scenario, c, [], names) for c in controllers], args.jobs)
+    ur = simulate(user_scenario, "fixed", **names)
     mjfig.engine_figure(ur, "small_wheels.xml (hand-written), circular, fixed").savefig(
         os.path.join(out, "user_robot.png"), dpi=DPI)
     result["seconds"] = time.perf_counter() - t0
