@@ -295,6 +295,15 @@ def _sweep(path: str, controllers: Sequence[str], settings: Dict[str, List[str]]
     return runs
 
 
+def _limited(path: str, settings: Dict[str, List[str]]) -> Dict[str, List[str]]:
+    """Each setting with controller.wheel_pd.torque_max at three quarters of its traction torque."""
+    out = {}
+    for name, ov in settings.items():
+        limit = round(0.75 * traction_torque(path, ov), 2)
+        out[f"{name}, |τ| ≤ {limit:g} N m"] = ov + [f"controller.wheel_pd.torque_max={limit!r}"]
+    return out
+
+
 def _sweep_table(runs: Sequence[Dict[str, Any]], what: str) -> List[str]:
     lines = [f"| {what} | controller | IAE plant [m s] | IAE MuJoCo [m s] | steady RMS [m] | converged | max slip "
              "[m/s] | pitch min / max [deg] | max \\|roll\\| [deg] | off the caster |",
@@ -349,6 +358,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result["friction_soft"] = _sweep(circular, controllers, frictions, args.jobs,
                                      {"contact_time_constant": SOFT_CONTACT})
     result["hop"] = {str(tc): sliding_hop(tc) for tc in (2e-3, SOFT_CONTACT)}
+    result["friction_limited"] = _sweep(circular, controllers, _limited(circular, frictions), args.jobs)
     for mu in reversed(FRICTIONS):  # the slipperiest floor the fixed controller's run survives
         try:
             worst = simulate(circular, "fixed", {"mujoco.floor_friction": mu})
@@ -363,6 +373,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     payloads = {name: [f"mujoco.payload.mass={m!r}", f"mujoco.payload.offset=[{o[0]!r}, {o[1]!r}, {o[2]!r}]"]
                 for name, (m, o) in PAYLOADS.items()}
     result["payload"] = _sweep(circular, controllers, payloads, args.jobs)
+    result["payload_limited"] = _sweep(circular, controllers, _limited(circular, payloads), args.jobs)
     robot = _core.load_scenario(circular).plant.robot
     result["payload_static"] = {name: static_normal_forces(robot, None, m, o) for name, (m, o) in PAYLOADS.items()}
 
@@ -410,11 +421,16 @@ def render_full(result: Dict[str, Any]) -> List[str]:
           f"generated model's stiff contacts (time constant 2 ms) and {1000 * hop[str(SOFT_CONTACT)]:.1f} mm with "
           f"MuJoCo's default 20 ms (`report.sliding_hop`). The same sweep with the softer contacts:", ""]
     L += _sweep_table(result["friction_soft"], "floor (20 ms contacts)") + [""]
+    L += ["With the wheel torque limited below the floor's traction (`controller.wheel_pd.torque_max` = 0.75 μ N R; "
+          "the stand-in for the traction limit `controller.limits.physical` will give), stiff contacts:", ""]
+    L += _sweep_table(result["friction_limited"], "floor, torque limit") + [""]
     L += ["## A payload that moves the centre of mass (circular, paper gains)", "",
           "Static loads from the rigid-body moment balance (model.static_normal_forces), N right / left / caster:", ""]
     for name, (nr, nl, nc) in result["payload_static"].items():
         L.append(f"- {name}: {nr:.1f} / {nl:.1f} / {nc:.1f}" + (" (cannot rest on its caster)" if nc < 0 else ""))
     L += [""] + _sweep_table(result["payload"], "payload") + [""]
+    L += ["The same with the wheel torque below the lighter wheel's traction (0.75 μ N R):", ""]
+    L += _sweep_table(result["payload_limited"], "payload, torque limit") + [""]
     L += ["## A hand-written robot (config/robots/small_wheels.xml)", "",
           "Wheels of 7 cm radius on a 0.19 m half-track, named joints with outward axes, geared motors "
           "(config/robots/small_wheels.yaml is the scenario with the matching nominal robot).", ""]

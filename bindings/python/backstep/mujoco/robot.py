@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Optional, Sequence, Tuple, Union
+from typing import Sequence, Tuple, Union
 
 import mujoco
 import numpy as np
