@@ -19,6 +19,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
@@ -83,7 +84,9 @@ def engine_run(args: Tuple[str, str, Sequence[str], Dict[str, Any]]) -> Dict[str
         out.update(_engine_metrics(r))
         out["relative"] = (out["iae"] - out["iae_plant"]) / out["iae_plant"]
     except RuntimeError as e:  # the engine diverged: reported, not hidden
-        out["status"] = f"diverged: {e}"
+        out["status"], out["detail"] = "diverged", str(e)
+        at = re.search(r"before t = ([0-9.eE+-]+) s", str(e))
+        out["diverged_at"] = float(at.group(1)) if at else None
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -169,11 +172,18 @@ def demo_section(config: Any, out_dir: str, jobs: int = 2, echo: Callable[[str],
     for sc in config.scenarios:
         stem = os.path.splitext(os.path.basename(sc.path))[0]
         png = os.path.join("mujoco", f"overlay_{stem}.png")
+        ov = config.overrides + first_ov
         try:
-            _overlay(sc.path, config.controllers[0], config.overrides + first_ov, os.path.join(out_dir, png))
+            _overlay(sc.path, config.controllers[0], ov, os.path.join(out_dir, png))
             figures[stem] = png
-        except RuntimeError:  # diverged: the table says so
-            pass
+        except RuntimeError:  # diverged (the table says so): drawn again below the traction limit
+            limit = round(0.75 * traction_torque(sc.path, ov), 2)
+            try:
+                _overlay(sc.path, config.controllers[0], ov + [f"controller.wheel_pd.torque_max={limit!r}"],
+                         os.path.join(out_dir, png))
+                figures[f"{stem} with |τ| ≤ {limit:g} N m"] = png
+            except RuntimeError:
+                pass
     seconds = time.perf_counter() - t0
     echo(f"  mujoco: {len(runs)} runs on {engine_name()} beside the plant  {seconds:5.1f} s")
     return {"engine": engine_name(), "runs": runs, "limited": limited, "figures": figures,
@@ -191,7 +201,7 @@ def closed_loop_table(runs: Sequence[Dict[str, Any]]) -> List[str]:
     for r in runs:
         if r["status"] != "ok":
             lines.append(f"| {r['scenario']} | {r['gain_set']} | {r['controller']} | {_fmt(r['iae_plant'])} | "
-                         f"{r['status'].split(':')[0]} | — | — | — | — |")
+                         f"diverged at {_fmt(r.get('diverged_at'), '.4g')} s | — | — | — | — |")
             continue
         lines.append(f"| {r['scenario']} | {r['gain_set']} | {r['controller']} | {_fmt(r['iae_plant'])} | "
                      f"{_fmt(r['iae'])} | {100 * r['relative']:+.2f} % | {_fmt(r['max_slip'], '.2g')} | "
@@ -207,7 +217,8 @@ def agreement_words(runs: Sequence[Dict[str, Any]]) -> List[str]:
            f"among the runs that finished)."]
     bad = [r for r in runs if r["status"] != "ok" or abs(r.get("relative", 0)) > 0.02]
     for r in bad:
-        why = r["status"] if r["status"] != "ok" else f"{100 * r['relative']:+.1f} %"
+        why = (f"{100 * r['relative']:+.1f} %" if r["status"] == "ok" else
+               f"the engine diverged at t = {_fmt(r.get('diverged_at'), '.4g')} s")
         extra = "" if r["status"] != "ok" else (f"; max slip {_fmt(r['max_slip'], '.2g')} m/s, "
                                                 f"max |torque| {_fmt(r['torque_max'], '.3g')} N m")
         out.append(f"- `{r['scenario']}` / `{r['gain_set']}` / `{r['controller']}`: {why}{extra}")
