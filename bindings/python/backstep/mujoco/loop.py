@@ -122,9 +122,7 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
         torque = out.torque
         if _core.is_fault(out.status):
             torque = zero
-        pose = ref.pose
-        log[k] = (t, state[0], state[1], state[2], pose[0], pose[1], pose[2], ref.v, ref.omega, *out.error,
-                  state[3], state[4], *out.command, *torque, *out.gains, *out.velocity_error, int(out.status))
+        log[k] = _row(t, state, ref, out, torque)
         extra[k] = robot.extras()
         if disturbance is not None:
             for i in range(n):
@@ -135,6 +133,19 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
             robot.step(n)
         _check_engine(robot, t + T, messages)
         state = robot.state()
+
+
+def _row(t: float, state: np.ndarray, ref, out, torque: np.ndarray) -> list:
+    """One LogRow, by column name (the core's order, whatever it is)."""
+    e, c, g, ev = out.error, out.command, out.gains, out.velocity_error
+    value = {"t": t, "x": state[0], "y": state[1], "theta": state[2], "x_r": ref.pose[0], "y_r": ref.pose[1],
+             "theta_r": ref.pose[2], "v_r": ref.v, "omega_r": ref.omega, "e_x": e[0], "e_y": e[1], "e_theta": e[2],
+             "v": state[3], "omega": state[4], "v_c": c[0], "omega_c": c[1], "tau_r": torque[0], "tau_l": torque[1],
+             "k_x": g[0], "k_y": g[1], "k_theta": g[2], "e_v": ev[0], "e_omega": ev[1], "status": int(out.status)}
+    try:
+        return [value[name] for name in _core.log_column_names]
+    except KeyError as missing:
+        raise RuntimeError(f"backstep.mujoco fills no log column {missing}: teach mujoco/loop.py's _row") from None
 
 
 _DIVERGED = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
