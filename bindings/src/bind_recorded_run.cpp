@@ -81,12 +81,12 @@ void bind_recorded_run(py::module_& m) {
   py::class_<R>(m, "RecordedRun",
                 "The log of a closed loop run outside the core (e.g. against a physics engine), with the same "
                 "attributes as ScenarioRun: its metrics, metrics_json and write_log_csv are the core's. Optional "
-                "extra columns follow the core's 24 in log.csv.")
+                "extra columns follow the core's in log.csv.")
       .def(py::init(&make_run), py::arg("config"), py::arg("controller"), py::arg("log"), py::arg("faults") = 0,
            py::arg_v("extra_columns", std::vector<std::string>{}, "[]"),
            py::arg_v("extra_units", std::vector<std::string>{}, "[]"),
            py::arg("extra") = py::none(), py::arg("engine") = "",
-           "Copy a (rows x 24) log in the columns of log_column_names (and a (rows x k) array of extra columns). "
+           "Copy a (rows x log_columns) log in the columns of log_column_names (and a (rows x k) array of extra columns). "
            "Raises ValueError for a shape that does not fit.")
       .def_property_readonly("done", [](const R& r) { return long(r.log.size()) >= r.periods(); })
       .def_readonly("faults", &R::faults)
@@ -104,7 +104,7 @@ void bind_recorded_run(py::module_& m) {
             return view(r.log.empty() ? nullptr : &r.log[0].t, py::ssize_t(r.log.size()), kLogColumns,
                         py::ssize_t(sizeof(LogRow<S>)), self);
           },
-          "The log: a read-only (rows x 24) array, columns log_column_names.")
+          "The log: a read-only (rows x log_columns) array, columns log_column_names.")
       .def_readonly("extra_columns", &R::extra_names)
       .def_readonly("extra_units", &R::extra_units)
       .def_property_readonly(

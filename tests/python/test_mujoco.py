@@ -76,7 +76,7 @@ def test_closed_loop_is_backstep_simulate_on_the_engine(tmp_path):
     header = (tmp_path / "log.csv").read_text().splitlines()[0].split(",")
     assert header == list(backstep.log_column_names) + list(bm.EXTRA_COLUMNS)
     data = np.loadtxt(tmp_path / "log.csv", delimiter=",", skiprows=1)
-    assert np.array_equal(data[:, :24], r.log.array)
+    assert np.array_equal(data[:, :len(backstep.log_column_names)], r.log.array)
     r.write_metrics_json(tmp_path / "metrics.json")
     assert json.loads((tmp_path / "metrics.json").read_text())["metrics"]["position_iae_m_s"] == iae
 

@@ -55,8 +55,8 @@ class Log(Mapping):
     """The log of a run: column name -> 1-D numpy array (read-only views into one buffer).
 
     ``log["x"]``, ``log["tau_r"]``, ...; the names are ``backstep.log_column_names``
-    in order, ``log.array`` is the whole (rows x 24) array, ``log.units`` the SI units.
-    A loop outside the core (backstep.mujoco) adds columns after those 24.
+    in order, ``log.array`` is the whole (rows x 31) array, ``log.units`` the SI units.
+    A loop outside the core (backstep.mujoco) adds columns after those.
     """
 
     __slots__ = ("_array", "_columns", "_units")
@@ -84,7 +84,7 @@ class Log(Mapping):
 
     @property
     def array(self) -> np.ndarray:
-        """All columns as one read-only (rows x 24) array (a view of the run's buffer)."""
+        """All columns as one read-only (rows x 31) array (a view of the run's buffer)."""
         return self._array
 
     @property

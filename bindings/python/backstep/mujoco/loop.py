@@ -141,7 +141,10 @@ def _row(t: float, state: np.ndarray, ref, out, torque: np.ndarray) -> list:
     value = {"t": t, "x": state[0], "y": state[1], "theta": state[2], "x_r": ref.pose[0], "y_r": ref.pose[1],
              "theta_r": ref.pose[2], "v_r": ref.v, "omega_r": ref.omega, "e_x": e[0], "e_y": e[1], "e_theta": e[2],
              "v": state[3], "omega": state[4], "v_c": c[0], "omega_c": c[1], "tau_r": torque[0], "tau_l": torque[1],
-             "k_x": g[0], "k_y": g[1], "k_theta": g[2], "e_v": ev[0], "e_omega": ev[1], "status": int(out.status)}
+             "k_x": g[0], "k_y": g[1], "k_theta": g[2], "e_v": ev[0], "e_omega": ev[1], "status": int(out.status),
+             # The controller sees the engine's true state; the motors apply what it asks.
+             "x_m": state[0], "y_m": state[1], "theta_m": state[2], "v_m": state[3], "omega_m": state[4],
+             "tau_r_applied": torque[0], "tau_l_applied": torque[1]}
     try:
         return [value[name] for name in _core.log_column_names]
     except KeyError as missing:
