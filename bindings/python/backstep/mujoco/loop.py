@@ -95,8 +95,9 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     robot.reset(cfg.initial_pose, cfg.initial_velocity)
     trajectory = _core.make_trajectory(cfg.trajectory)
     ctrl = _core.make_controller(cfg, controller or "")
+    _check_supported(cfg)
     disturbance = cfg.plant.disturbance
-    disturbed = bool(np.any(np.asarray(disturbance.bias) != 0) or np.any(np.asarray(disturbance.amplitude) != 0))
+    disturbed = bool(disturbance.active()) if hasattr(disturbance, "active") else True
     periods = cfg.periods()
     log = np.empty((periods, _core.log_columns))
     extra = np.empty((periods, len(EXTRA_COLUMNS)))
@@ -108,6 +109,19 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
                             engine=engine_name())
     return SimulationResult(run)
+
+
+def _check_supported(cfg: _core.ScenarioConfig) -> None:
+    """The engine loop has the true state as its measurement and applies the torque asked for:
+    a scenario with sensors or motor dynamics is refused rather than run without them."""
+    sensors = getattr(cfg, "sensors", None)
+    if sensors is not None and not sensors.ideal():
+        raise ValueError(f"{cfg.name}: sensors.*: backstep.mujoco gives the controller the engine's true state; "
+                         f"leave the sensors section at its defaults")
+    actuator = getattr(cfg.plant, "actuator", None)
+    if actuator is not None and actuator.active():
+        raise ValueError(f"{cfg.name}: plant.actuator.*: backstep.mujoco applies the commanded torque (its motors "
+                         f"have no lag or torque-speed limit); leave plant.actuator at its defaults")
 
 
 def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: float, n: int, log: np.ndarray,
@@ -125,8 +139,9 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
         log[k] = _row(t, state, ref, out, torque)
         extra[k] = robot.extras()
         if disturbance is not None:
+            held = torque + (disturbance.noise_at(k) if hasattr(disturbance, "noise_at") else 0.0)
             for i in range(n):
-                robot.apply_torque(torque + disturbance.at(t + i * h))
+                robot.apply_torque(held + disturbance.at(t + i * h))
                 robot.step()
         else:
             robot.apply_torque(torque)
