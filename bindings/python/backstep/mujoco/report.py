@@ -370,6 +370,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                                      {"contact_time_constant": SOFT_CONTACT})
     result["hop"] = {str(tc): sliding_hop(tc) for tc in (2e-3, SOFT_CONTACT)}
     result["friction_limited"] = _sweep(circular, controllers, _limited(circular, frictions), args.jobs)
+    if "controller.limits.physical" in {k.path for k in _core.scenario_keys()}:  # issue 12's traction limit
+        physical = {f"{name}, physical limits": ov + ["controller.limits.physical=true",
+                                                       f"robot.friction_coefficient={mu!r}"]
+                    for (name, ov), mu in zip(frictions.items(), FRICTIONS)}
+        result["friction_physical"] = _sweep(circular, controllers, physical, args.jobs)
     for mu in reversed(FRICTIONS):  # the slipperiest floor the fixed controller's run survives
         try:
             worst = simulate(circular, "fixed", {"mujoco.floor_friction": mu})
@@ -435,6 +440,10 @@ def render_full(result: Dict[str, Any]) -> List[str]:
     L += ["With the wheel torque limited below the floor's traction (`controller.wheel_pd.torque_max` = 0.75 μ N R; "
           "the stand-in for the traction limit `controller.limits.physical` will give), stiff contacts:", ""]
     L += _sweep_table(result["friction_limited"], "floor, torque limit") + [""]
+    if result.get("friction_physical"):
+        L += ["With `controller.limits.physical: true` and `robot.friction_coefficient` = the floor's μ (the "
+              "controller's own traction and tipping limits):", ""]
+        L += _sweep_table(result["friction_physical"], "floor, physical limits") + [""]
     L += ["## A payload that moves the centre of mass (circular, paper gains)", "",
           "Static loads from the rigid-body moment balance (model.static_normal_forces), N right / left / caster:", ""]
     for name, (nr, nl, nc) in result["payload_static"].items():
