@@ -104,8 +104,8 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     state = robot.state()
     ctrl.reset(state)
     with _engine_warnings() as messages:
-        _loop(robot, ctrl, trajectory, disturbance if disturbed else None, periods, T, n, log, extra, messages)
-    faults = int(np.sum([_core.is_fault(_core.Status(int(s))) for s in log[:, -1]]))
+        faults = _loop(robot, ctrl, trajectory, disturbance if disturbed else None, periods, T, n, log, extra,
+                       messages)
     run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
                             engine=engine_name())
     return SimulationResult(run)
@@ -125,9 +125,11 @@ def _check_supported(cfg: _core.ScenarioConfig) -> None:
 
 
 def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: float, n: int, log: np.ndarray,
-          extra: np.ndarray, messages: Sequence[str]) -> None:
+          extra: np.ndarray, messages: Sequence[str]) -> int:
+    """Fill log and extra; the number of faulted steps."""
     h = robot.timestep
     zero = np.zeros(2)
+    faults = 0
     state = robot.state()
     for k in range(periods):
         t = k * T
@@ -136,6 +138,7 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
         torque = out.torque
         if _core.is_fault(out.status):
             torque = zero
+            faults += 1
         log[k] = _row(t, state, ref, out, torque)
         extra[k] = robot.extras()
         if disturbance is not None:
@@ -148,6 +151,7 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
             robot.step(n)
         _check_engine(robot, t + T, messages)
         state = robot.state()
+    return faults
 
 
 def _row(t: float, state: np.ndarray, ref, out, torque: np.ndarray) -> list:
