@@ -81,6 +81,50 @@ def test_closed_loop_is_backstep_simulate_on_the_engine(tmp_path):
     assert json.loads((tmp_path / "metrics.json").read_text())["metrics"]["position_iae_m_s"] == iae
 
 
+def _max_slip(r):
+    return float(np.nanmax(np.concatenate([r.log["slip_r"], r.log["slip_l"]])))
+
+
+def test_physical_limits_keep_the_chassis_on_its_caster():
+    # computed-torque's first push passes m_c g d: the caster leaves the floor and the chassis pitches nose
+    # up (pitch < 0). controller.limits.physical keeps the summed torque below that: the chassis stays as
+    # level as it is at rest (contact penetration, < 1e-4 rad), and the engine still agrees with the plant.
+    path = SCENARIOS / "circular.yaml"
+    limits = {"duration": 1.5, "controller.limits.physical": True, "robot.friction_coefficient": 1.0}
+    free = bm.simulate(path, "computed-torque", {"duration": 1.5})
+    held = bm.simulate(path, "computed-torque", limits)
+    assert -free.log["pitch"].min() > math.radians(1.0)
+    assert np.abs(held.log["pitch"]).max() < 2e-4
+    assert any(int(s) & int(backstep.Status.traction_limited) for s in held.log["status"])
+    assert _max_slip(held) < 0.05 < _max_slip(free)
+    iae, iae_p = held.metrics["position_iae_m_s"], backstep.simulate(path, "computed-torque", limits).metrics[
+        "position_iae_m_s"]
+    assert abs(iae - iae_p) / iae_p < 0.02, (iae, iae_p)
+
+
+def test_a_slippery_floor_holds_with_the_wheel_torque_below_its_traction():
+    # mu = 0.3: the start's torques skid the wheels (the planar model's no-slip is untrue), but with each
+    # wheel's torque below its traction mu N R the robot still reaches the circle.
+    path = SCENARIOS / "circular.yaml"
+    mu = 0.3
+    robot = backstep.load_scenario(path).plant.robot
+    n_r, n_l, _ = bm.static_normal_forces(robot, None, 0.0, [0.0, 0.0, 0.0])
+    limit = 0.75 * mu * min(n_r, n_l) * robot.wheel_radius
+    r = bm.simulate(path, "fixed", {"duration": 8.0, "mujoco.floor_friction": mu,
+                                    "controller.wheel_pd.torque_max": limit})
+    e = np.hypot(r.log["e_x"], r.log["e_y"])
+    assert _max_slip(r) > 0.1  # it does slip
+    assert e[-100:].max() < 0.05 < e[:50].max() and r.faults == 0
+
+
+def test_sensors_and_motor_dynamics_are_refused_not_ignored():
+    path = SCENARIOS / "circular.yaml"
+    with pytest.raises(ValueError, match=r"sensors\.\*: backstep\.mujoco gives the controller the engine's true"):
+        bm.simulate(path, "fixed", {"duration": 0.1, "sensors.delay": 0.01})
+    with pytest.raises(ValueError, match=r"plant\.actuator\.\*"):
+        bm.simulate(path, "fixed", {"duration": 0.1, "plant.actuator.time_constant": 0.01})
+
+
 def test_wheel_inertia_that_no_rigid_body_has_is_an_error():
     robot = backstep.RobotParams()
     robot.wheel_diameter_inertia = robot.wheel_spin_inertia / 2 * (1 - 4e-7)  # the core's tolerance admits it

@@ -27,7 +27,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 __all__ = ["engine_run", "closed_loop_runs", "demo_section", "render_section", "open_loop_study", "main",
-           "OPEN_LOOP_TIMESTEPS", "FRICTIONS", "PAYLOADS"]
+           "physical_limits", "pitch_words", "OPEN_LOOP_TIMESTEPS", "FRICTIONS", "PAYLOADS"]
 
 #: Engine timesteps of the open-loop study [s].
 OPEN_LOOP_TIMESTEPS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4)
@@ -225,6 +225,21 @@ def agreement_words(runs: Sequence[Dict[str, Any]]) -> List[str]:
     return out
 
 
+def pitch_words(free: Sequence[Dict[str, Any]], limited: Sequence[Dict[str, Any]]) -> List[str]:
+    """The largest nose-up pitch and caster-off time of two sets of runs (finished runs only), by controller."""
+    out = ["| controller | nose-up pitch, no limits [deg] | with physical limits [deg] | off the caster, no limits "
+           "| with physical limits |", "|---|---|---|---|---|"]
+    for c in dict.fromkeys(r["controller"] for r in free):
+        a = [r for r in free if r["controller"] == c and r["status"] == "ok"]
+        b = [r for r in limited if r["controller"] == c and r["status"] == "ok"]
+        if not a or not b:
+            continue
+        out.append(f"| {c} | {max(-r['pitch_min_deg'] for r in a):.3f} | {max(-r['pitch_min_deg'] for r in b):.3f} | "
+                   f"{100 * max(r['off_caster_fraction'] for r in a):.1f} % | "
+                   f"{100 * max(r['off_caster_fraction'] for r in b):.1f} % |")
+    return out
+
+
 def render_section(summary: Dict[str, Any]) -> List[str]:
     """report.md lines for summary['mujoco'] (empty when there is none)."""
     mj = summary.get("mujoco")
@@ -306,6 +321,13 @@ def _sweep(path: str, controllers: Sequence[str], settings: Dict[str, List[str]]
     return runs
 
 
+def physical_limits(mu: float) -> List[str]:
+    """Overrides: controller.limits.physical (the summed torque and dv_c/dt clipped to what keeps the caster
+    and the wheels on the floor and the wheels from slipping, for the controller's nominal robot) with the
+    floor's friction coefficient mu as the controller's robot.friction_coefficient."""
+    return ["controller.limits.physical=true", f"robot.friction_coefficient={mu!r}"]
+
+
 def _limited(path: str, settings: Dict[str, List[str]]) -> Dict[str, List[str]]:
     """Each setting with controller.wheel_pd.torque_max at three quarters of its traction torque."""
     out = {}
@@ -361,6 +383,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print("closed loop ...", flush=True)
     result["closed_loop"] = closed_loop_runs(args.config, args.jobs)
     result["closed_loop_limited"] = below_traction(result["closed_loop"], args.jobs)
+    result["closed_loop_physical"] = closed_loop_runs(args.config, args.jobs, physical_limits(1.0))
 
     controllers = list(_core.controller_types())
     print("friction sweep ...", flush=True)
@@ -370,11 +393,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                                      {"contact_time_constant": SOFT_CONTACT})
     result["hop"] = {str(tc): sliding_hop(tc) for tc in (2e-3, SOFT_CONTACT)}
     result["friction_limited"] = _sweep(circular, controllers, _limited(circular, frictions), args.jobs)
-    if "controller.limits.physical" in {k.path for k in _core.scenario_keys()}:  # issue 12's traction limit
-        physical = {f"{name}, physical limits": ov + ["controller.limits.physical=true",
-                                                       f"robot.friction_coefficient={mu!r}"]
-                    for (name, ov), mu in zip(frictions.items(), FRICTIONS)}
-        result["friction_physical"] = _sweep(circular, controllers, physical, args.jobs)
+    physical = {f"{name}, physical limits": ov + physical_limits(mu) for (name, ov), mu in zip(frictions.items(), FRICTIONS)}
+    result["friction_physical"] = _sweep(circular, controllers, physical, args.jobs)
+    result["friction_physical_limited"] = _sweep(circular, controllers, _limited(circular, physical), args.jobs)
     for mu in reversed(FRICTIONS):  # the slipperiest floor the fixed controller's run survives
         try:
             worst = simulate(circular, "fixed", {"mujoco.floor_friction": mu})
@@ -390,6 +411,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 for name, (m, o) in PAYLOADS.items()}
     result["payload"] = _sweep(circular, controllers, payloads, args.jobs)
     result["payload_limited"] = _sweep(circular, controllers, _limited(circular, payloads), args.jobs)
+    physical = {f"{name}, physical limits": ov + physical_limits(1.0) for name, ov in payloads.items()}
+    result["payload_physical"] = _sweep(circular, controllers, physical, args.jobs)
     robot = _core.load_scenario(circular).plant.robot
     result["payload_static"] = {name: static_normal_forces(robot, None, m, o) for name, (m, o) in PAYLOADS.items()}
 
@@ -426,6 +449,11 @@ def render_full(result: Dict[str, Any]) -> List[str]:
     L += ["", "![open loop](open_loop.png)", "", "## Closed loop: the comparison on MuJoCo", ""]
     L += agreement_words(result["closed_loop"]) + [""] + closed_loop_table(result["closed_loop"]) + [""]
     L += limited_section(result["closed_loop_limited"])
+    L += ["The same 50 runs with `controller.limits.physical: true` (`robot.friction_coefficient` 1, the floor's): "
+          "the summed torque stays below the one that lifts the caster.", ""]
+    L += pitch_words(result["closed_loop"], result["closed_loop_physical"])
+    L += [""] + agreement_words(result["closed_loop_physical"]) + [""]
+    L += closed_loop_table(result["closed_loop_physical"]) + [""]
     L += ["", "## Floor friction (circular, paper gains)", "",
           "The controllers assume no slip; the floor's μ goes from 1 to 0.1. Converged: steady-state RMS "
           "position error below 0.05 m.", ""]
@@ -437,13 +465,15 @@ def render_full(result: Dict[str, Any]) -> List[str]:
           f"generated model's stiff contacts (time constant 2 ms) and {1000 * hop[str(SOFT_CONTACT)]:.1f} mm with "
           f"MuJoCo's default 20 ms (`report.sliding_hop`). The same sweep with the softer contacts:", ""]
     L += _sweep_table(result["friction_soft"], "floor (20 ms contacts)") + [""]
-    L += ["With the wheel torque limited below the floor's traction (`controller.wheel_pd.torque_max` = 0.75 μ N R; "
-          "the stand-in for the traction limit `controller.limits.physical` will give), stiff contacts:", ""]
+    L += ["With the wheel torque limited below the floor's traction (`controller.wheel_pd.torque_max` = 0.75 μ N R), "
+          "stiff contacts:", ""]
     L += _sweep_table(result["friction_limited"], "floor, torque limit") + [""]
-    if result.get("friction_physical"):
-        L += ["With `controller.limits.physical: true` and `robot.friction_coefficient` = the floor's μ (the "
-              "controller's own traction and tipping limits):", ""]
-        L += _sweep_table(result["friction_physical"], "floor, physical limits") + [""]
+    L += ["With `controller.limits.physical: true` and `robot.friction_coefficient` = the floor's μ (the "
+          "controller's traction and tipping limits: they bound the summed wheel torque, so the forward push, not "
+          "the difference of the two that turns the robot):", ""]
+    L += _sweep_table(result["friction_physical"], "floor, physical limits") + [""]
+    L += ["With both, the physical limits and the per-wheel torque below the traction:", ""]
+    L += _sweep_table(result["friction_physical_limited"], "floor, both") + [""]
     L += ["## A payload that moves the centre of mass (circular, paper gains)", "",
           "Static loads from the rigid-body moment balance (model.static_normal_forces), N right / left / caster:", ""]
     for name, (nr, nl, nc) in result["payload_static"].items():
@@ -451,6 +481,9 @@ def render_full(result: Dict[str, Any]) -> List[str]:
     L += [""] + _sweep_table(result["payload"], "payload") + [""]
     L += ["The same with the wheel torque below the lighter wheel's traction (0.75 μ N R):", ""]
     L += _sweep_table(result["payload_limited"], "payload, torque limit") + [""]
+    L += ["With `controller.limits.physical: true` (μ = 1; the controller's nominal robot does not know the "
+          "payload):", ""]
+    L += _sweep_table(result["payload_physical"], "payload, physical limits") + [""]
     L += ["## A hand-written robot (config/robots/small_wheels.xml)", "",
           "Wheels of 7 cm radius on a 0.19 m half-track, named joints with outward axes, geared motors "
           "(config/robots/small_wheels.yaml is the scenario with the matching nominal robot).", ""]
