@@ -186,3 +186,42 @@ def test_command_line(tmp_path):
     assert bad.returncode == 2
     lines = bad.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("backstep: error: ") and "right wheel 'right_wheel'" in lines[0]
+
+
+def test_demo_report_has_the_engine_section(tmp_path):
+    # `make demo`'s path: a comparison config with mujoco: true runs every run again on the engine and
+    # report.md gets the section, its table and an overlay figure per scenario.
+    from backstep.cli import main
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(f"title: tiny\nscenarios: [{SCENARIOS / 'linear.yaml'}]\ncontrollers: [fixed]\n"
+                   "gain_sets:\n  paper: {}\noverrides: {duration: 2.0}\nmujoco: true\n")
+    out = tmp_path / "out"
+    assert main(["compare", str(cfg), "--out", str(out), "--jobs", "1"]) == 0
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "## The same runs on MuJoCo" in report and "1 of 1 runs are within 2 %" in report
+    png = out / "mujoco" / "overlay_linear.png"
+    assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "mujoco/overlay_linear.png" in report
+    run, = json.loads((out / "summary.json").read_text())["mujoco"]["runs"]
+    assert run["status"] == "ok" and abs(run["relative"]) < 0.02
+
+
+def test_payload_on_a_hand_written_robot_is_carried_by_its_supports():
+    # mujoco.payload on a loaded MJCF: a point mass on its base body, so the supports carry its weight.
+    model = ROBOTS / "small_wheels.xml"
+    names = dict(right_wheel="drive_R", left_wheel="drive_L", base="base_link")
+    loads = []
+    for mass in (0.0, 3.0):
+        cfg = backstep.load_scenario(ROBOTS / "small_wheels.yaml", {"mujoco.payload.mass": mass,
+                                                                    "mujoco.payload.offset": [0.05, 0.1, 0.1]})
+        robot = bm.make_robot(cfg, model, **names)
+        robot.reset()
+        robot.state()
+        for _ in range(200):  # settle on the floor
+            robot.apply_torque(np.zeros(2))
+            robot.step()
+        robot.state()
+        loads.append(robot.extras()[4:7])
+    added = np.sum(loads[1]) - np.sum(loads[0])
+    assert added == pytest.approx(3.0 * 9.81, rel=5e-3), (loads, added)
+    assert loads[1][1] - loads[0][1] > loads[1][0] - loads[0][0]  # to the left: the left wheel takes more
