@@ -226,12 +226,21 @@ def agreement_words(runs: Sequence[Dict[str, Any]]) -> List[str]:
 
 
 def pitch_words(free: Sequence[Dict[str, Any]], limited: Sequence[Dict[str, Any]]) -> List[str]:
-    """The largest nose-up pitch and caster-off time of two sets of runs (finished runs only), by controller."""
-    out = ["| controller | nose-up pitch, no limits [deg] | with physical limits [deg] | off the caster, no limits "
+    """The largest nose-up pitch and caster-off time of two sets of the same runs, by controller, over the
+    runs that are within 2 % of the plant in both (a skidding run's tumble says nothing of the caster)."""
+    def key(r: Dict[str, Any]) -> Tuple[str, str, str]:
+        return r["scenario"], r["gain_set"], r["controller"]
+
+    def good(r: Dict[str, Any]) -> bool:
+        return r["status"] == "ok" and abs(r["relative"]) <= 0.02
+
+    both = {key(r) for r in free if good(r)} & {key(r) for r in limited if good(r)}
+    out = [f"Over the {len(both)} runs within 2 % of the plant with and without the limits:", "",
+           "| controller | nose-up pitch, no limits [deg] | with physical limits [deg] | off the caster, no limits "
            "| with physical limits |", "|---|---|---|---|---|"]
     for c in dict.fromkeys(r["controller"] for r in free):
-        a = [r for r in free if r["controller"] == c and r["status"] == "ok"]
-        b = [r for r in limited if r["controller"] == c and r["status"] == "ok"]
+        a = [r for r in free if r["controller"] == c and key(r) in both]
+        b = [r for r in limited if r["controller"] == c and key(r) in both]
         if not a or not b:
             continue
         out.append(f"| {c} | {max(-r['pitch_min_deg'] for r in a):.3f} | {max(-r['pitch_min_deg'] for r in b):.3f} | "
