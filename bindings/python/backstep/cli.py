@@ -3,6 +3,7 @@
     python -m backstep compare config/paper.yaml --out out/paper
     python -m backstep run config/scenarios/circular.yaml --controller fixed --out out/circ [--figures]
     python -m backstep mujoco config/scenarios/circular.yaml --controller fixed --out out/mj [--model robot.xml]
+    python -m backstep imperfections --out out/imperfections
     python -m backstep controllers
 
 Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error (as the C++ CLI).
@@ -51,6 +52,12 @@ def _parser() -> argparse.ArgumentParser:
     j = sub.add_parser("mujoco", help="one scenario against the MuJoCo physics engine (needs the [mujoco] extra)",
                        description="Run one scenario with MuJoCo in the plant's place: log.csv, metrics.json, figures.")
     _mujoco_arguments(j)
+    im = sub.add_parser("imperfections", help="every controller under each imperfection of a real loop: report.md",
+                        description="Every controller on the paper's scenarios and circular_mismatch under odometry, "
+                                    "noise, delay (with and without compensation), actuator lag, a torque-speed "
+                                    "limit and dropout: DIR/report.md and DIR/summary.json.")
+    im.add_argument("--out", required=True, metavar="DIR")
+    im.add_argument("--config-dir", default="config", metavar="DIR", help="where scenarios/ is (default: config)")
 
     sub.add_parser("controllers", help="list the controller names")
     return p
@@ -121,6 +128,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             return _run(args)
         if args.command == "mujoco":
             return _mujoco(args)
+        if args.command == "imperfections":
+            from .imperfections import main as imperfections
+
+            return imperfections(args.out, args.config_dir)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0
