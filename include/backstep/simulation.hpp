@@ -76,6 +76,23 @@ inline constexpr std::array<const char*, kLogColumns> kLogColumnUnits = {
     "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits",
     "m", "m", "rad", "m/s", "rad/s", "N m", "N m"};
 
+/// The metrics of a log of `periods` control periods of length `period`
+/// (its rows so far). The one computation for the core's loop and any
+/// other loop that fills LogRows (a physics engine's).
+template <class Scalar>
+Metrics log_metrics(const std::vector<LogRow<Scalar>>& log, double period, long periods,
+                    double reach_threshold = 0.05) noexcept {
+  MetricsAccumulator<Scalar> acc(period, period * double(periods), reach_threshold);
+  for (const LogRow<Scalar>& r : log) {
+    // The true tracking error: the reference against the true pose (with ideal
+    // sensors the controller's error, bit for bit).
+    const Vec3<Scalar> e = tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));
+    acc.add({r.t, e[0], e[1], e[2], r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
+             has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
+  }
+  return acc.result();
+}
+
 template <class Scalar>
 class Simulation {
  public:
@@ -164,14 +181,7 @@ class Simulation {
   /// (the reference against the true pose; with ideal sensors the same as
   /// the controller's error, bit for bit).
   Metrics metrics(double reach_threshold = 0.05) const noexcept {
-    MetricsAccumulator<Scalar> acc(double(p_.control_period), double(p_.control_period) * double(p_.periods()),
-                                   reach_threshold);
-    for (const LogRow<Scalar>& r : log_) {
-      const Vec3<Scalar> e = true_error(r);
-      acc.add({r.t, e[0], e[1], e[2], r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
-               has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
-    }
-    return acc.result();
+    return log_metrics(log_, double(p_.control_period), p_.periods(), reach_threshold);
   }
 
   /// e_p of the reference against the true pose of a log row.
