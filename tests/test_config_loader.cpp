@@ -551,6 +551,21 @@ TEST(ConfigOverrides, BadOverridesNameTheOverride) {
   expect_error(with("controller.type=neural"), "--set", 0, "controller.type", "expected one of fixed");
 }
 
+TEST(ConfigOverrides, TheCallerNamesTheOverrides) {
+  // From Python they are the `overrides=` argument, and their errors say so.
+  const std::string lin = scenario_path("linear");
+  expect_error([&] { load_scenario(lin, {"controller.gains.ky=3"}, "overrides"); }, "overrides", 0,
+               "controller.gains.ky", "did you mean controller.gains.k_y?");
+  expect_error([&] { load_scenario_string("name: s\n", "t.yaml", {"duration=-1"}, "", "overrides"); }, "overrides",
+               0, "duration", "duration = -1: expected");
+  expect_error([&] { load_scenario(lin, {"noequals"}, "overrides"); }, "overrides", 0, "", "expected KEY=VALUE");
+  // An override whatever its name, even the file's own: switching the trajectory type still
+  // ignores the file's shape keys (provenance is a flag, not a name).
+  const ScenarioConfig c = load_scenario(lin, {"trajectory.type=circular", "trajectory.radius=2"}, lin);
+  EXPECT_EQ(c.trajectory.type, TrajectoryConfig::Type::circular);
+  EXPECT_EQ(c.trajectory.radius, 2.0);
+}
+
 // ---------------------------------------------------------------------------
 // The key table is the documentation
 

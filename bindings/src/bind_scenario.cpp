@@ -24,6 +24,10 @@ namespace fs = std::filesystem;
 using S = double;
 using V2 = Vec2<S>;
 
+// From Python the overrides are the `overrides=` argument, so their errors say so
+// (`overrides: controller.gains.k_yy: unknown key ...`), not the CLI's `--set`.
+constexpr const char* kPythonOverridesName = "overrides";
+
 // ---------------------------------------------------------------------------
 // Configuration sections that only some versions of the core have. Detected,
 // so the bindings build against the core as it is.
@@ -224,14 +228,16 @@ void bind_config(py::module_& m) {
 
   m.def(
       "load_scenario",
-      [](const fs::path& path, const std::vector<std::string>& overrides) {
-        return io::load_scenario(path.string(), overrides);
+      [](const fs::path& path, const std::vector<std::string>& overrides, const std::string& overrides_name) {
+        return io::load_scenario(path.string(), overrides, overrides_name);
       },
       py::arg("path"), py::arg_v("overrides", std::vector<std::string>{}, "[]"),
-      "Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set). Raises "
-      "ConfigError.");
+      py::arg("overrides_name") = kPythonOverridesName,
+      "Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set), and an error "
+      "in one names overrides_name as its file. Raises ConfigError.");
   m.def("load_scenario_string", &io::load_scenario_string, py::arg("yaml"), py::arg("name_for_errors") = "<string>",
         py::arg_v("overrides", std::vector<std::string>{}, "[]"), py::arg("base_dir") = "",
+        py::arg("overrides_name") = kPythonOverridesName,
         "The same from YAML text; name_for_errors is the file name messages show (its stem the default name).");
   m.def(
       "load_robot", [](const fs::path& path) { return io::load_robot(path.string()); }, py::arg("path"),

@@ -1,5 +1,5 @@
 // Scenario loading: YAML text → a private node tree that remembers where
-// every value came from (file and line, or --set) → overrides applied on the
+// every value came from (file and line, or an override) → overrides applied on the
 // tree → the key table walks it into a ScenarioConfig → the core's own
 // validators have the last word. See config_loader.hpp.
 #include "backstep_io/config_loader.hpp"
@@ -44,14 +44,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // The node tree: YAML with provenance.
 
 struct Origin {
-  std::string file;  ///< display name: the path as given, or "--set"
-  int line = 0;      ///< 1-based, 0 unknown
-  std::string dir;   ///< what relative paths in this node are relative to ("" = cwd)
+  std::string file;          ///< display name: the path as given, or the overrides' name ("--set")
+  int line = 0;              ///< 1-based, 0 unknown
+  std::string dir;           ///< what relative paths in this node are relative to ("" = cwd)
+  bool is_override = false;  ///< the value came from an override, not from a file
 };
 
-const char* const kOverrideFile = "--set";
-
-bool from_override(const Origin& o) { return o.file == kOverrideFile; }
+bool from_override(const Origin& o) { return o.is_override; }
 
 [[noreturn]] void fail(const Origin& at, const std::string& key, const std::string& detail) {
   throw ConfigError(at.file, at.line, key, detail);
@@ -87,7 +86,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
   Node n;
   n.at = file;
   // A null value's mark points at the next token: use the key's line.
-  // Override values have no line worth showing: they are "--set".
+  // Override values have no line worth showing: they are named by their origin ("--set").
   n.at.line = from_override(file)                       ? 0
               : (y.IsNull() || y.Mark().is_null()) ? fallback_line
                                                    : y.Mark().line + 1;
@@ -989,6 +988,7 @@ struct Loader {
   State s;
   Node root;
   Origin file;  ///< the scenario file (line 0)
+  std::string overrides_name = kDefaultOverridesName;  ///< what errors in an override name as its file
 
   /// `robot: path` → the map inside that robot file, in place.
   void resolve_robot(Node& robot, const Origin& key_at) {
@@ -1038,10 +1038,9 @@ struct Loader {
 
   /// `KEY=VALUE`, the value parsed as YAML, set on the tree.
   void apply_override(const std::string& text) {
-    const Origin o{kOverrideFile, 0, ""};
+    const Origin o{overrides_name, 0, "", true};
     const auto eq = text.find('=');
-    if (eq == std::string::npos)
-      fail(o, "", "'" + text + "': expected KEY=VALUE, e.g. --set controller.gains.k_y=5");
+    if (eq == std::string::npos) fail(o, "", "'" + text + "': expected KEY=VALUE, e.g. controller.gains.k_y=5");
     std::string key = text.substr(0, eq);
     key.erase(0, key.find_first_not_of(" \t"));
     key.erase(key.find_last_not_of(" \t") + 1);
@@ -1293,8 +1292,9 @@ struct Loader {
   }
 
   ScenarioConfig load(const std::string& text, const std::string& display, const std::vector<std::string>& overrides,
-                      const std::string& base_dir, const std::string& default_name) {
+                      const std::string& base_dir, const std::string& default_name, const std::string& overrides_as) {
     file = Origin{display, 0, base_dir};
+    overrides_name = overrides_as;
     root = parse_yaml(text, file, "");
     if (root.kind == Node::Kind::null)
       fail(Origin{display, 1, base_dir}, "", "empty file: expected a map of scenario keys (see config/README.md)");
@@ -1313,16 +1313,19 @@ std::string file_stem(const std::string& path) { return fs::path(path).stem().st
 
 }  // namespace
 
-ScenarioConfig load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+ScenarioConfig load_scenario(const std::string& path, const std::vector<std::string>& overrides,
+                             const std::string& overrides_name) {
   std::string error;
   const std::string text = read_text_file(path, &error);
   if (!error.empty()) throw ConfigError(path, 0, "", "cannot read scenario file: " + error);
-  return Loader().load(text, path, overrides, fs::path(path).parent_path().string(), file_stem(path));
+  return Loader().load(text, path, overrides, fs::path(path).parent_path().string(), file_stem(path),
+                       overrides_name);
 }
 
 ScenarioConfig load_scenario_string(const std::string& yaml, const std::string& name_for_errors,
-                                    const std::vector<std::string>& overrides, const std::string& base_dir) {
-  return Loader().load(yaml, name_for_errors, overrides, base_dir, file_stem(name_for_errors));
+                                    const std::vector<std::string>& overrides, const std::string& base_dir,
+                                    const std::string& overrides_name) {
+  return Loader().load(yaml, name_for_errors, overrides, base_dir, file_stem(name_for_errors), overrides_name);
 }
 
 RobotParams<double> load_robot(const std::string& path) {

@@ -30,7 +30,7 @@ def test_bad_yaml(tmp_path):
 def test_bad_override_key_suggests(scenarios):
     with pytest.raises(backstep.ConfigError, match=r"did you mean controller\.gains\.k_y") as e:
         backstep.simulate(scenarios / "linear.yaml", overrides={"controller.gains.k_yy": 3})
-    assert e.value.file == "--set"
+    assert e.value.file == "overrides"  # the argument the override came from (the CLI says --set)
 
 
 def test_impossible_values(scenarios):
