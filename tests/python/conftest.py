@@ -44,3 +44,13 @@ def cli() -> Path:
         pytest.skip("the C++ CLI is not built: looked for $BACKSTEP_BUILD_DIR/src/backstep and build/src/backstep "
                     "(run `make build`, or set BACKSTEP_BUILD_DIR)")
     return path
+
+
+def optional(module: str, extra: str):
+    """Import an optional package (an extra of pyproject.toml) or skip the test, naming what to install.
+    Under `make test` (BACKSTEP_TEST_STRICT=1, the make target installs them) a missing one fails instead."""
+    if os.environ.get("BACKSTEP_TEST_STRICT") == "1":
+        import importlib
+
+        return importlib.import_module(module)
+    return pytest.importorskip(module, reason=f"{module} is not installed (pip install 'backstep[{extra}]')")

@@ -1796,11 +1796,11 @@ def load_robot(path: os.PathLike | str | bytes) -> RobotParams:
     """
     A robot file (a top-level robot: map). Raises ConfigError.
     """
-def load_scenario(path: os.PathLike | str | bytes, overrides: collections.abc.Sequence[str] = []) -> ScenarioConfig:
+def load_scenario(path: os.PathLike | str | bytes, overrides: collections.abc.Sequence[str] = [], overrides_name: str = 'overrides') -> ScenarioConfig:
     """
-    Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set). Raises ConfigError.
+    Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set), and an error in one names overrides_name as its file. Raises ConfigError.
     """
-def load_scenario_string(yaml: str, name_for_errors: str = '<string>', overrides: collections.abc.Sequence[str] = [], base_dir: str = '') -> ScenarioConfig:
+def load_scenario_string(yaml: str, name_for_errors: str = '<string>', overrides: collections.abc.Sequence[str] = [], base_dir: str = '', overrides_name: str = 'overrides') -> ScenarioConfig:
     """
     The same from YAML text; name_for_errors is the file name messages show (its stem the default name).
     """

@@ -2,6 +2,7 @@
 
     python -m backstep compare config/paper.yaml --out out/paper
     python -m backstep run config/scenarios/circular.yaml --controller fixed --out out/circ [--figures]
+    python -m backstep run config/scenarios/circular.yaml --mcap out/circular.mcap   # for Foxglove
     python -m backstep controllers
 
 Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error (as the C++ CLI).
@@ -29,7 +30,8 @@ def _parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("compare", help="every scenario x controller x gain set of a config: report.md, figures",
                        description="Run every scenario x controller x gain set of CONFIG and write DIR/report.md, "
-                                   "DIR/summary.json, DIR/summary_iae.png and DIR/<scenario>/<gain set>/fig*.png.")
+                                   "DIR/report.html (interactive, when plotly is installed), DIR/summary.json, "
+                                   "DIR/summary_iae.png and DIR/<scenario>/<gain set>/fig*.png.")
     c.add_argument("config", metavar="CONFIG", help="comparison config, e.g. config/paper.yaml")
     c.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -37,15 +39,19 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), metavar="N",
                    help="worker processes (default: %(default)s; 1 runs in this process)")
     c.add_argument("--no-figures", action="store_true", help="tables only")
+    c.add_argument("--no-html", action="store_true", help="no report.html (the interactive report)")
 
-    r = sub.add_parser("run", help="one scenario: log.csv, metrics.json (and figures)",
-                       description="Run one scenario file like `backstep run`, from Python.")
+    r = sub.add_parser("run", help="one scenario: log.csv, metrics.json (and figures, MCAP)",
+                       description="Run one scenario file like `backstep run`, from Python: DIR/log.csv and "
+                                   "DIR/metrics.json with --out, an MCAP file for Foxglove with --mcap.")
     r.add_argument("scenario", metavar="SCENARIO.yaml")
     r.add_argument("--controller", default=None, metavar="NAME",
                    help="controller (default: the scenario's controller.type)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)")
-    r.add_argument("--out", required=True, metavar="DIR")
-    r.add_argument("--figures", action="store_true", help="also write the seven figures")
+    r.add_argument("--out", metavar="DIR", help="write DIR/log.csv and DIR/metrics.json")
+    r.add_argument("--figures", action="store_true", help="also write the seven figures into DIR")
+    r.add_argument("--mcap", metavar="FILE.mcap",
+                   help="write the run as MCAP (poses, path, commands, torques, gains) to replay in Foxglove")
 
     sub.add_parser("controllers", help="list the controller names")
     return p
@@ -59,10 +65,13 @@ def _compare(args: argparse.Namespace) -> int:
     print(f"compare: {len(cfg.scenarios)} scenarios x {len(cfg.controllers)} controllers "
           f"({', '.join(cfg.controllers)}) x {len(cfg.gain_sets)} gain sets = {n} runs -> {args.out}", flush=True)
     t0 = time.perf_counter()
+    html = False if args.no_html else None  # None: when plotly is installed
     run_comparison(cfg, args.out, jobs=max(1, args.jobs), figures=not args.no_figures,
-                   echo=lambda s: print(s, flush=True))
+                   echo=lambda s: print(s, flush=True), html=html)
     print(f"compare: done in {time.perf_counter() - t0:.1f} s")
     print(f"  report:  {os.path.join(args.out, 'report.md')}")
+    if os.path.isfile(os.path.join(args.out, "report.html")) and not args.no_html:
+        print(f"  interactive: {os.path.join(args.out, 'report.html')}")
     print(f"  metrics: {os.path.join(args.out, 'summary.json')}")
     if not args.no_figures:
         print(f"  figures: {os.path.join(args.out, '<scenario>', '<gain set>', 'fig*.png')}, "
@@ -70,22 +79,32 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run(args: argparse.Namespace) -> int:
-    from .simulate import simulate
+def _run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from .simulate import load_scenario, simulate
 
-    r = simulate(args.scenario, args.controller, args.set)
-    os.makedirs(args.out, exist_ok=True)
-    r.write_log_csv(os.path.join(args.out, "log.csv"))
-    r.write_metrics_json(os.path.join(args.out, "metrics.json"))
-    if args.figures:
-        from .figures import save_all
+    if not args.out and not args.mcap:
+        parser.error("run: give --out DIR, --mcap FILE.mcap or both")
+    if args.figures and not args.out:
+        parser.error("run: --figures needs --out DIR")
+    r = simulate(load_scenario(args.scenario, args.set, overrides_name="--set"), args.controller)
+    written = []
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        r.write_log_csv(os.path.join(args.out, "log.csv"))
+        r.write_metrics_json(os.path.join(args.out, "metrics.json"))
+        if args.figures:
+            from .figures import save_all
 
-        save_all([r], args.out)
+            save_all([r], args.out)
+        written.append(args.out)
+    if args.mcap:
+        r.to_mcap(args.mcap)
+        written.append(args.mcap)
     m = r.metrics
     reach = m.get("reach_time_s")
     print(f"{r.scenario} ({r.controller}): position IAE {m['position_iae_m_s']:.4g} m s, steady-state RMS "
           f"{m['position_steady_state_rms_m']:.4g} m, reach time {'never' if reach is None else f'{reach:.4g} s'}, "
-          f"max |tau| {m['torque_max_n_m']:.4g} N m -> {args.out}")
+          f"max |tau| {m['torque_max_n_m']:.4g} N m -> {', '.join(written)}")
     return 0
 
 
@@ -98,7 +117,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         if args.command == "compare":
             return _compare(args)
         if args.command == "run":
-            return _run(args)
+            return _run(args, parser)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0
@@ -107,6 +126,6 @@ def main(argv: Optional[List[str]] = None) -> int:
     except (_core.ConfigError, ValueError, OSError) as e:
         print(f"backstep: error: {e}", file=sys.stderr)
         return 2
-    except RuntimeError as e:
+    except (RuntimeError, ImportError) as e:  # ImportError: an optional package (mcap, plotly) is missing
         print(f"backstep: error: {e}", file=sys.stderr)
         return 1

@@ -1,4 +1,4 @@
-"""Every scenario x controller x gain set: figures, report.md, summary.json.
+"""Every scenario x controller x gain set: figures, report.md, report.html, summary.json.
 
     python -m backstep compare config/paper.yaml --out out/paper
 
@@ -29,7 +29,7 @@ import time
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, NoReturn, Optional, Sequence
+from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple
 
 from . import _core
 from ._yaml import override_strings
@@ -134,6 +134,7 @@ class Job:
     out_dir: str  # DIR/<scenario>/<gain set>
     rel_dir: str
     figures: bool = True
+    interactive: bool = False  # also the plotly figures of report.html
 
 
 @dataclass
@@ -145,6 +146,7 @@ class JobResult:
     settings: Dict[str, Any]
     figures: Dict[str, str]
     seconds: float
+    interactive: List[Tuple[str, str, str]] = field(default_factory=list)  # (stem, label, plotly JSON)
 
 
 def _vec(v: Any) -> List[float]:
@@ -238,19 +240,44 @@ def run_job(job: Job) -> JobResult:
 
         written = save_all(results, job.out_dir, subtitle=f"gain set {job.gain_set}", order=job.controllers)
         figures = {stem: os.path.join(job.rel_dir, os.path.basename(p)) for stem, p in written.items()}
+    interactive: List[Tuple[str, str, str]] = []
+    if job.figures and job.interactive:
+        from .figures_interactive import job_figures
+
+        interactive = job_figures(results, subtitle=f"gain set {job.gain_set}", order=job.controllers)
     return JobResult(cfg.name, job.gain_set, job.rel_dir, runs, scenario_settings(cfg), figures,
-                     time.perf_counter() - t0)
+                     time.perf_counter() - t0, interactive)
 
 
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name) or "scenario"
 
 
+def html_available() -> Optional[str]:
+    """None if report.html can be written here, else what to install."""
+    try:
+        import markdown_it  # noqa: F401
+        import plotly  # noqa: F401
+        import shapely  # noqa: F401
+    except ImportError as e:
+        return f"{e.name} is not installed (pip install 'backstep[report]')"
+    return None
+
+
 def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figures: bool = True,
-                   echo: Any = print) -> Dict[str, Any]:
-    """Run everything, write DIR/report.md, DIR/summary.json and the figures; returns the summary."""
+                   echo: Any = print, html: Optional[bool] = None) -> Dict[str, Any]:
+    """Run everything, write DIR/report.md, DIR/summary.json and the figures; returns the summary.
+
+    html: also DIR/report.html (interactive figures with ``figures``); None: when plotly,
+    markdown-it-py and shapely are installed (else a line says what is missing).
+    """
     from .report import write_report
 
+    if html is None:
+        missing = html_available()
+        html = missing is None
+        if missing:
+            echo(f"  report.html skipped: {missing}")
     t0 = time.perf_counter()
     os.makedirs(out_dir, exist_ok=True)
     work: List[Job] = []
@@ -264,7 +291,7 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
         for gs, ov in config.gain_sets.items():
             rel = os.path.join(_safe(name), _safe(gs))
             work.append(Job(sc.path, gs, config.overrides + ov, config.controllers, os.path.join(out_dir, rel), rel,
-                            figures))
+                            figures, html))
     results: List[JobResult] = []
     if jobs > 1 and len(work) > 1:
         # spawn: no fork of a process that may hold threads (matplotlib, numpy).
@@ -298,11 +325,7 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
     if figures:
         from .figures import DPI, summary_bar_figure
 
-        values: Dict[str, Dict[str, Dict[str, Optional[float]]]] = {}
-        for run in summary["runs"]:
-            values.setdefault(run["gain_set"], {}).setdefault(run["scenario"], {})[run["controller"]] = \
-                run["metrics"].get("position_iae_m_s")
-        fig = summary_bar_figure(values, config.controllers)
+        fig = summary_bar_figure(_iae_values(summary), config.controllers)
         fig.savefig(os.path.join(out_dir, "summary_iae.png"), dpi=DPI)
         summary["summary_figure"] = "summary_iae.png"
     summary["seconds"] = time.perf_counter() - t0
@@ -310,7 +333,34 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
         json.dump(_clean(summary), f, indent=2, allow_nan=False)
         f.write("\n")
     write_report(summary, os.path.join(out_dir, "report.md"))
+    if html:
+        write_report_html(summary, results, os.path.join(out_dir, "report.html"))
     return summary
+
+
+def _iae_values(summary: Dict[str, Any]) -> Dict[str, Dict[str, Dict[str, Optional[float]]]]:
+    """values[gain set][scenario][controller] = position IAE, as the summary charts show it."""
+    values: Dict[str, Dict[str, Dict[str, Optional[float]]]] = {}
+    for run in summary["runs"]:
+        values.setdefault(run["gain_set"], {}).setdefault(run["scenario"], {})[run["controller"]] = \
+            run["metrics"].get("position_iae_m_s")
+    return values
+
+
+def write_report_html(summary: Dict[str, Any], results: Sequence[JobResult], path: str) -> None:
+    """report.html: report.md's text with its charts and each scenario's figures interactive."""
+    from .figures_interactive import summary_bar, to_json
+    from .report import render_report
+    from .report_html import Plots, write_html
+
+    plots: Plots = {}
+    if summary.get("summary_figure"):
+        fig = summary_bar(_iae_values(summary), summary["controllers"])
+        plots[summary["summary_figure"]] = [("summary_iae", "position IAE", to_json(fig))]
+    for res in results:
+        if res.interactive and "fig1_path" in res.figures:
+            plots[res.figures["fig1_path"]] = res.interactive
+    write_html(render_report(summary), plots, summary["controllers"], path)
 
 
 def load_scenario_name(path: str, overrides: Sequence[str]) -> str:

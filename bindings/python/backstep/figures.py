@@ -23,6 +23,7 @@ from matplotlib.figure import Figure
 __all__ = [
     "FIGURES", "path_figure", "states_figure", "errors_figure", "velocities_figure", "velocity_errors_figure",
     "torques_figure", "gains_figure", "summary_bar_figure", "save_all", "controller_color", "STYLE",
+    "FIGURE_NAMES", "plot_results",
 ]
 
 FIGSIZE = (8.0, 6.0)
@@ -276,6 +277,31 @@ def save_all(results: Sequence[Any], directory: str, subtitle: Optional[str] = N
         fig.savefig(path, dpi=DPI)
         written[stem] = path
     return written
+
+
+#: The figures by short name ("path", "states", ...), in the paper's order.
+FIGURE_NAMES: List[str] = [stem.split("_", 1)[1] for stem, _ in FIGURES]
+
+
+def plot_results(results: Sequence[Any], which: Optional[str] = None, directory: Optional[str] = None,
+                 subtitle: Optional[str] = None, order: Optional[Sequence[str]] = None) -> Any:
+    """One figure by name (``which`` in FIGURE_NAMES, or its file stem "fig1_path") or, with
+    ``which=None``, all seven as a dict name -> Figure; written as PNG into ``directory`` if given.
+    What ``SimulationResult.plot()`` calls."""
+    chosen = FIGURES
+    if which is not None:
+        chosen = [(stem, make) for stem, make in FIGURES if which in (stem, stem.split("_", 1)[1])]
+        if not chosen:
+            raise ValueError(f"which = {which!r}: expected one of {', '.join(FIGURE_NAMES)} (or None for all)")
+    if directory is not None:
+        os.makedirs(directory, exist_ok=True)
+    figures: Dict[str, Figure] = {}
+    for stem, make in chosen:
+        fig = make(results, subtitle=subtitle, order=order)
+        if directory is not None:
+            fig.savefig(os.path.join(os.fspath(directory), stem + ".png"), dpi=DPI)
+        figures[stem.split("_", 1)[1]] = fig
+    return next(iter(figures.values())) if which is not None else figures
 
 
 def summary_bar_figure(values: Mapping[str, Mapping[str, Mapping[str, Optional[float]]]],

@@ -11,43 +11,53 @@ import json
 import os
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any, Dict, Iterator, Optional, Union
+from typing import TYPE_CHECKING, Any, Dict, Iterator, Optional, Sequence, Union
 
 import numpy as np
 
 from . import _core
 from ._yaml import Overrides, dump_mapping, override_strings
 
+if TYPE_CHECKING:
+    import pandas
+
 __all__ = ["simulate", "SimulationResult", "Log", "load_scenario", "scenario_config", "ScenarioLike"]
 
 ScenarioLike = Union[str, "os.PathLike[str]", Mapping, _core.ScenarioConfig]
 
 
-def load_scenario(path: Union[str, "os.PathLike[str]"], overrides: Overrides = None) -> _core.ScenarioConfig:
+def load_scenario(path: Union[str, "os.PathLike[str]"], overrides: Overrides = None, *,
+                  overrides_name: str = "overrides") -> _core.ScenarioConfig:
     """Load and validate a scenario YAML file.
 
     ``overrides`` are applied before validation like the CLI's ``--set``: a
     dict ``{"controller.gains.k_y": 5}``, a list of ``"KEY=VALUE"`` strings,
-    or one such string. Raises :class:`backstep.ConfigError` (a ValueError).
+    or one such string. An error in one names ``overrides_name`` where a file
+    error names the file (``overrides: controller.gains.k_yy: unknown key ...``;
+    the command line passes ``"--set"``). Raises :class:`backstep.ConfigError`
+    (a ValueError).
     """
-    return _core.load_scenario(os.fspath(path), override_strings(overrides))
+    return _core.load_scenario(os.fspath(path), override_strings(overrides), overrides_name)
 
 
-def scenario_config(scenario: ScenarioLike, overrides: Overrides = None) -> _core.ScenarioConfig:
-    """A validated ScenarioConfig from a path, a dict or a ScenarioConfig (copied)."""
+def scenario_config(scenario: ScenarioLike, overrides: Overrides = None, *,
+                    overrides_name: str = "overrides") -> _core.ScenarioConfig:
+    """A validated ScenarioConfig from a path, a dict or a ScenarioConfig (copied);
+    ``overrides`` and ``overrides_name`` as for :func:`load_scenario`."""
     if isinstance(scenario, _core.ScenarioConfig):
         if override_strings(overrides):
             raise ValueError("overrides apply to a scenario file or dict; for a ScenarioConfig set its fields "
                              "directly (e.g. cfg.controller.backstepping.gains.k_y = 5)")
         return scenario.copy()
     if isinstance(scenario, (str, os.PathLike)):
-        return load_scenario(scenario, overrides)
+        return load_scenario(scenario, overrides, overrides_name=overrides_name)
     if isinstance(scenario, Mapping):
         data = dict(scenario)
         data.setdefault("name", "scenario")
         # The C++ loader validates the dict exactly as it would a file; relative
         # paths inside (robot:, trajectory.csv:) are relative to the working directory.
-        return _core.load_scenario_string(dump_mapping(data), "<dict>", override_strings(overrides), "")
+        return _core.load_scenario_string(dump_mapping(data), "<dict>", override_strings(overrides), "",
+                                          overrides_name)
     raise TypeError(f"scenario: expected a YAML path, a dict or a ScenarioConfig, not {type(scenario).__name__}")
 
 
@@ -107,6 +117,8 @@ class SimulationResult:
       control_period_s, metrics, faults)
     - ``scenario``, ``controller``: names; ``config``: the ScenarioConfig that ran;
       ``faults``: control periods whose controller step faulted
+    - ``to_pandas()``: the log as a DataFrame; ``plot()``: the paper's figures;
+      ``to_mcap(path)``: the run for Foxglove; ``write_log_csv``, ``write_metrics_json``: as the CLI
     """
 
     __slots__ = ("_run", "log", "units", "metrics", "metrics_document", "scenario", "controller", "config", "faults")
@@ -135,6 +147,54 @@ class SimulationResult:
         """The metrics as the CLI's metrics.json."""
         with open(path, "w", encoding="utf-8") as f:
             f.write(self._run.metrics_json(2) + "\n")
+
+    def to_pandas(self) -> "pandas.DataFrame":
+        """The log as a pandas DataFrame indexed by time ``t`` [s], one column per
+        other log column (a copy; ``status`` as the controller's Status bits, uint32).
+
+        ``df.attrs`` holds ``units`` (column -> SI unit), ``scenario``, ``controller``
+        and ``metrics``. Needs pandas (``pip install pandas``, or the extra
+        ``pip install 'backstep[pandas]'``); raises ImportError saying so without it.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("SimulationResult.to_pandas() needs pandas, which is not installed: "
+                              "pip install pandas (or pip install 'backstep[pandas]')", name="pandas") from None
+        columns: Dict[str, np.ndarray] = {}
+        for name in self.log:
+            if name == "t":
+                continue
+            col = np.array(self.log[name])  # a writable copy: the log's views are read-only
+            columns[name] = col.astype(np.uint32) if name == "status" else col
+        df = pd.DataFrame(columns, index=pd.Index(np.array(self.log["t"]), name="t"))
+        df.attrs.update(units=dict(self.units), scenario=self.scenario, controller=self.controller,
+                        metrics=dict(self.metrics))
+        return df
+
+    def plot(self, which: Optional[str] = None, *, others: Sequence["SimulationResult"] = (),
+             save: Optional[Union[str, "os.PathLike[str]"]] = None, subtitle: Optional[str] = None) -> Any:
+        """The paper's figures of this run (:mod:`backstep.figures`), as matplotlib Figures.
+
+        which:    one of ``backstep.figures.FIGURE_NAMES`` ("path", "states", "errors", "velocities",
+                  "velocity_errors", "torques", "gains"): that Figure; None (default): all seven,
+                  a dict name -> Figure
+        others:   more results (e.g. other controllers on the same scenario) drawn in the same axes
+        save:     a directory: also write the figures there as PNG (``fig1_path.png``, ...)
+        """
+        from .figures import plot_results
+
+        return plot_results([self, *others], which, directory=save, subtitle=subtitle)
+
+    def to_mcap(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Write the run as an MCAP file that replays in Foxglove (:mod:`backstep.mcap_log`):
+        the robot's and the reference's poses (foxglove.FrameTransforms, foxglove.PoseInFrame),
+        the reference path (foxglove.SceneUpdate), and commands, velocities, errors, wheel
+        torques, gains and status as JSON messages, one per control period at its time t.
+        Needs the ``mcap`` extra: ``pip install 'backstep[mcap]'``."""
+        from .mcap_log import write_mcap
+
+        write_mcap(self, path)
 
     def __repr__(self) -> str:
         iae = self.metrics.get("position_iae_m_s")
