@@ -8,7 +8,7 @@ import pytest
 
 import backstep
 from backstep.cli import main
-from backstep.compare import load_comparison
+from backstep.compare import load_comparison, run_comparison
 from backstep.figures import FIGURES
 
 
@@ -55,6 +55,21 @@ def test_compare_config_errors(tmp_path, scenarios):
     with pytest.raises(backstep.ConfigError, match="nope"):
         load_comparison(str(bad))
     assert main(["compare", str(bad), "--out", str(tmp_path / "o")]) == 2
+
+
+@pytest.mark.parametrize("where, text", [
+    ("gain_sets.bad", "gain_sets:\n  bad: {controller.gains.k_yy: 3}\n"),
+    ("overrides or --set", "overrides: {controller.gains.k_yy: 3}\n"),
+])
+def test_compare_override_errors_name_the_config_entry(tmp_path, scenarios, where, text):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\ncontrollers: [fixed]\n{text}")
+    with pytest.raises(backstep.ConfigError) as e:
+        run_comparison(load_comparison(str(bad)), str(tmp_path / "o"), jobs=1, figures=False, echo=lambda s: None,
+                       html=False)
+    # The config file and the entry the override came from (a path outside the working directory stays absolute).
+    assert str(e.value).startswith(f"{bad}: {where}: controller.gains.k_yy: unknown key; did you mean "
+                                   f"controller.gains.k_y?")
 
 
 def test_paper_config_names_existing_files(repo):

@@ -135,6 +135,7 @@ class Job:
     rel_dir: str
     figures: bool = True
     interactive: bool = False  # also the plotly figures of report.html
+    overrides_name: str = "overrides"  # where an error in the overrides says they came from
 
 
 @dataclass
@@ -223,7 +224,7 @@ def run_job(job: Job) -> JobResult:
     from .simulate import load_scenario, simulate
 
     t0 = time.perf_counter()
-    cfg = load_scenario(job.scenario_path, job.overrides)
+    cfg = load_scenario(job.scenario_path, job.overrides, overrides_name=job.overrides_name)
     results = [simulate(cfg, c) for c in job.controllers]
     runs = []
     for r in results:
@@ -282,16 +283,18 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
     os.makedirs(out_dir, exist_ok=True)
     work: List[Job] = []
     names: Dict[str, str] = {}
+    shown = os.path.relpath(config.path) if not os.path.relpath(config.path).startswith("..") else config.path
     for sc in config.scenarios:
-        # The scenario's name (for folder names) from its file, with the shared overrides.
-        name = load_scenario_name(sc.path, config.overrides)
+        # The scenario's name (for folder names) from its file, with the shared overrides
+        # (an error in one is theirs; the jobs' can then only be their gain set's).
+        name = load_scenario_name(sc.path, config.overrides, f"{shown}: overrides or --set")
         if name in names.values():
             name = f"{name}_{len(names)}"
         names[sc.path] = name
         for gs, ov in config.gain_sets.items():
             rel = os.path.join(_safe(name), _safe(gs))
             work.append(Job(sc.path, gs, config.overrides + ov, config.controllers, os.path.join(out_dir, rel), rel,
-                            figures, html))
+                            figures, html, f"{shown}: gain_sets.{gs}"))
     results: List[JobResult] = []
     if jobs > 1 and len(work) > 1:
         # spawn: no fork of a process that may hold threads (matplotlib, numpy).
@@ -363,10 +366,10 @@ def write_report_html(summary: Dict[str, Any], results: Sequence[JobResult], pat
     write_html(render_report(summary), plots, summary["controllers"], path)
 
 
-def load_scenario_name(path: str, overrides: Sequence[str]) -> str:
+def load_scenario_name(path: str, overrides: Sequence[str], overrides_name: str = "overrides") -> str:
     from .simulate import load_scenario
 
-    return load_scenario(path, list(overrides)).name
+    return load_scenario(path, list(overrides), overrides_name=overrides_name).name
 
 
 def _clean(v: Any) -> Any:
