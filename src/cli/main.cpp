@@ -262,7 +262,9 @@ int run_cli(int argc, char** argv) {
       ->type_name("DIR");
   run->add_flag("--float", use_float, "Simulate in single precision (default: double)");
   run->footer("The log has one row per control period (duration / simulation.control_period rows), columns "
-              "t,x,y,theta,x_r,...,status in SI units. Scenario keys: config/README.md or `backstep keys`.");
+              "t,x,y,theta,x_r,...,status in SI units. Scenario keys: config/README.md or `backstep keys`. "
+              "MCAP for Foxglove comes from the Python package: python -m backstep run SCENARIO.yaml "
+              "--mcap FILE.mcap (Debian has no MCAP library for C++).");
 
   std::string config_dir, demo_out;
   bool demo_float = false;

@@ -20,6 +20,7 @@ PER_PERIOD = {
     "/tf": ("foxglove.FrameTransforms", "protobuf", "protobuf"),
     "/robot/pose": ("foxglove.PoseInFrame", "protobuf", "protobuf"),
     "/reference/pose": ("foxglove.PoseInFrame", "protobuf", "protobuf"),
+    "/measurement": ("backstep.Measurement", "json", "jsonschema"),
     "/command": ("backstep.Command", "json", "jsonschema"),
     "/velocity": ("backstep.Velocity", "json", "jsonschema"),
     "/error": ("backstep.TrackingError", "json", "jsonschema"),
@@ -28,13 +29,18 @@ PER_PERIOD = {
     "/status": ("backstep.Status", "json", "jsonschema"),
 }
 ONCE = {"/reference/path": ("foxglove.SceneUpdate", "protobuf", "protobuf")}
+#: One message per period whose measurement was not lost.
+MEASURED = {"/robot/measured": ("foxglove.PoseInFrame", "protobuf", "protobuf")}
+#: The log columns the protobuf channels carry (the rest are in JSON_FIELDS).
+POSE_COLUMNS = {"t", "x", "y", "theta", "x_r", "y_r", "theta_r", "x_m", "y_m", "theta_m"}
 
 #: JSON topic -> {field: log column}
 JSON_FIELDS = {
     "/command": {"v_c": "v_c", "omega_c": "omega_c"},
     "/velocity": {"v": "v", "omega": "omega", "v_r": "v_r", "omega_r": "omega_r", "e_v": "e_v", "e_omega": "e_omega"},
     "/error": {"e_x": "e_x", "e_y": "e_y", "e_theta": "e_theta"},
-    "/torque": {"tau_r": "tau_r", "tau_l": "tau_l"},
+    "/measurement": {"x_m": "x_m", "y_m": "y_m", "theta_m": "theta_m", "v_m": "v_m", "omega_m": "omega_m"},
+    "/torque": {"tau_r": "tau_r", "tau_l": "tau_l", "tau_r_applied": "tau_r_applied", "tau_l_applied": "tau_l_applied"},
     "/gains": {"k_x": "k_x", "k_y": "k_y", "k_theta": "k_theta"},
     "/status": {"status": "status"},
 }
@@ -77,9 +83,13 @@ def same_angle(a: float, b: float) -> bool:
 
 @pytest.fixture(scope="module")
 def run():
-    # Detuned gains and an adaptive controller: the gains move, so /gains is not a constant.
+    # Detuned gains and an adaptive controller: the gains move, so /gains is not a constant. Noisy
+    # sensors that lose a measurement now and then, and motors with a lag: what the controller
+    # measured differs from the truth, and the applied torques from the commanded ones.
     return backstep.simulate({"name": "mcap_check", "duration": 3.0, "trajectory": {"type": "circular"},
-                              "controller": {"gains": {"k_y": 5.0, "k_theta": 2.0}}}, "adaptive-exact")
+                              "controller": {"gains": {"k_y": 5.0, "k_theta": 2.0}},
+                              "sensors": {"pose_noise": [0.01, 0.01, 0.01], "dropout": 0.1},
+                              "plant": {"actuator": {"time_constant": 0.05}}}, "adaptive-exact")
 
 
 def test_every_channel_matches_the_log(run, tmp_path):
@@ -91,13 +101,18 @@ def test_every_channel_matches_the_log(run, tmp_path):
     assert rows == 300
 
     # Topics, schemas, encodings, counts.
-    expected = {**PER_PERIOD, **ONCE}
+    expected = {**PER_PERIOD, **ONCE, **MEASURED}
     assert set(channels) == set(expected)
     for topic, (schema, msg_enc, schema_enc) in expected.items():
         assert channels[topic][:3] == (schema, msg_enc, schema_enc), topic
     for topic in PER_PERIOD:
         assert counts[topic] == len(messages[topic]) == rows, topic
     assert counts["/reference/path"] == len(messages["/reference/path"]) == 1
+    measured = np.isfinite(log["x_m"]) & np.isfinite(log["y_m"]) & np.isfinite(log["theta_m"])
+    assert 0 < measured.sum() < rows  # the dropouts happened
+    assert counts["/robot/measured"] == len(messages["/robot/measured"]) == measured.sum()
+    # The whole log is in the file: every column on a channel.
+    assert set(backstep.log_column_names) == POSE_COLUMNS | {c for f in JSON_FIELDS.values() for c in f.values()}
 
     # Each message at its period's time, in order.
     t_ns = [round(t * 1e9) for t in log["t"]]
@@ -115,8 +130,12 @@ def test_every_channel_matches_the_log(run, tmp_path):
         assert (robot.translation.x, robot.translation.y, robot.translation.z) == (x[k], y[k], 0.0)
         assert (ref.translation.x, ref.translation.y) == (xr[k], yr[k])
         assert same_angle(heading(robot.rotation), th[k]) and same_angle(heading(ref.rotation), thr[k]), k
-    for topic, (px, py, pth) in (("/robot/pose", (x, y, th)), ("/reference/pose", (xr, yr, thr))):
-        for k, (_, msg) in enumerate(messages[topic]):
+    kept = np.flatnonzero(measured)  # the periods /robot/measured has a message for
+    poses = (("/robot/pose", (x, y, th), range(rows)), ("/reference/pose", (xr, yr, thr), range(rows)),
+             ("/robot/measured", (log["x_m"], log["y_m"], log["theta_m"]), kept))
+    for topic, (px, py, pth), periods in poses:
+        assert [ns for ns, _ in messages[topic]] == [t_ns[k] for k in periods], topic
+        for k, (_, msg) in zip(periods, messages[topic]):
             assert msg.frame_id == "world"
             assert msg.timestamp.seconds * 10**9 + msg.timestamp.nanos == t_ns[k]
             assert (msg.pose.position.x, msg.pose.position.y) == (px[k], py[k]), (topic, k)
@@ -140,8 +159,12 @@ def test_every_channel_matches_the_log(run, tmp_path):
         for k, (_, msg) in enumerate(messages[topic]):
             assert set(msg) == set(fields), topic
             for field, column in fields.items():
-                assert msg[field] == log[column][k], (topic, field, k)
+                value = log[column][k]
+                assert msg[field] == (value if np.isfinite(value) else None), (topic, field, k)
     assert np.ptp(log["k_y"]) > 0  # the gains channel carries moving gains
+    # The channels carry columns that differ: measured from true, applied from commanded.
+    assert np.nanmax(np.abs(log["x_m"] - log["x"])) > 1e-3
+    assert np.max(np.abs(log["tau_r_applied"] - log["tau_r"])) > 1e-3
 
     doc = json.loads(metadata["backstep"]["metrics_json"])
     assert metadata["backstep"]["controller"] == "adaptive-exact" and doc["metrics"] == run.metrics

@@ -16,6 +16,8 @@ topic               schema                    what
 /tf                 foxglove.FrameTransforms  world -> robot (x, y, theta) and world -> reference
 /robot/pose         foxglove.PoseInFrame      the robot's pose in the world frame
 /reference/pose     foxglove.PoseInFrame      the reference pose
+/robot/measured     foxglove.PoseInFrame      the pose the controller measured (sensors: noise,
+                                              delay, odometry); no message where it was lost
 /reference/path     foxglove.SceneUpdate      once, at t = 0: the whole reference path as a line,
                                               and the robot's outline, which follows frame robot
 ==================  ========================  =====================================================
@@ -27,7 +29,10 @@ and JSON messages with a JSON Schema each for the signals Foxglove plots
 /command            backstep.Command                  v_c, omega_c: the velocity command
 /velocity           backstep.Velocity                 v, omega, v_r, omega_r, e_v, e_omega
 /error              backstep.TrackingError            e_x, e_y, e_theta (robot frame)
-/torque             backstep.WheelTorques             tau_r, tau_l
+/measurement        backstep.Measurement              x_m, y_m, theta_m, v_m, omega_m: what the
+                                                      controller measured (null where it was lost)
+/torque             backstep.WheelTorques             tau_r, tau_l (commanded), tau_r_applied,
+                                                      tau_l_applied (by the motors, after their lag)
 /gains              backstep.Gains                    k_x, k_y, k_theta
 /status             backstep.Status                   the controller's Status bits
 ==================  ================================  =========================================
@@ -57,16 +62,21 @@ JSON_CHANNELS: Dict[str, Tuple[str, List[Tuple[str, str]]]] = {
     "/velocity": ("backstep.Velocity", [("v", "v"), ("omega", "omega"), ("v_r", "v_r"), ("omega_r", "omega_r"),
                                         ("e_v", "e_v"), ("e_omega", "e_omega")]),
     "/error": ("backstep.TrackingError", [("e_x", "e_x"), ("e_y", "e_y"), ("e_theta", "e_theta")]),
-    "/torque": ("backstep.WheelTorques", [("tau_r", "tau_r"), ("tau_l", "tau_l")]),
+    "/measurement": ("backstep.Measurement", [("x_m", "x_m"), ("y_m", "y_m"), ("theta_m", "theta_m"),
+                                              ("v_m", "v_m"), ("omega_m", "omega_m")]),
+    "/torque": ("backstep.WheelTorques", [("tau_r", "tau_r"), ("tau_l", "tau_l"),
+                                          ("tau_r_applied", "tau_r_applied"), ("tau_l_applied", "tau_l_applied")]),
     "/gains": ("backstep.Gains", [("k_x", "k_x"), ("k_y", "k_y"), ("k_theta", "k_theta")]),
     "/status": ("backstep.Status", [("status", "status")]),
 }
 
-#: topic -> Foxglove schema name of the protobuf channels (one message per period but /reference/path).
+#: topic -> Foxglove schema name of the protobuf channels (one message per period but /reference/path,
+#: and /robot/measured only where the measurement was not lost).
 FOXGLOVE_CHANNELS: Dict[str, str] = {
     "/tf": "foxglove.FrameTransforms",
     "/robot/pose": "foxglove.PoseInFrame",
     "/reference/pose": "foxglove.PoseInFrame",
+    "/robot/measured": "foxglove.PoseInFrame",
     "/reference/path": "foxglove.SceneUpdate",
 }
 
@@ -178,6 +188,10 @@ def write_mcap(result: Any, path: Union[str, "os.PathLike[str]"]) -> None:
             add("/robot/pose", ns, PoseInFrame(timestamp=ts, frame_id=WORLD_FRAME, pose=robot_pose).SerializeToString())
             add("/reference/pose", ns,
                 PoseInFrame(timestamp=ts, frame_id=WORLD_FRAME, pose=ref_pose).SerializeToString())
+            measured = (columns["x_m"][k], columns["y_m"][k], columns["theta_m"][k])
+            if all(math.isfinite(v) for v in measured):  # a lost measurement draws nothing
+                add("/robot/measured", ns,
+                    PoseInFrame(timestamp=ts, frame_id=WORLD_FRAME, pose=pose(*measured)).SerializeToString())
             for topic, (_, fields) in JSON_CHANNELS.items():
                 msg = {f: (int(columns[c][k]) if f == "status" else _finite(columns[c][k])) for f, c in fields}
                 add(topic, ns, json.dumps(msg, allow_nan=False).encode("utf-8"))
