@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+import sys
 
 import pytest
 
@@ -10,6 +12,7 @@ import backstep
 from backstep.cli import main
 from backstep.compare import load_comparison, run_comparison
 from backstep.figures import FIGURES
+from conftest import optional
 
 
 def tiny_config(tmp_path, scenarios, controllers):
@@ -92,3 +95,41 @@ def test_run_command_writes_log_and_metrics(tmp_path, scenarios, capsys):
     assert (out / "fig1_path.png").stat().st_size > 10_000
     assert main(["run", str(scenarios / "linear.yaml"), "--controller", "nope", "--out", str(out)]) == 2
     assert "nope" in capsys.readouterr().err
+
+
+def test_report_html_adds_a_page_and_changes_nothing_else(tmp_path, scenarios, capsys, monkeypatch):
+    """report.html is one more file: report.md, summary.json and every PNG are the same bytes without
+    it (--no-html), and without plotly compare says what to install and writes the rest."""
+    optional("plotly", "report")
+    cfg = tmp_path / "one.yaml"
+    cfg.write_text(f"title: one\nscenarios: [{scenarios / 'circular.yaml'}]\ncontrollers: [fixed, adaptive-exact]\n"
+                   "gain_sets: {paper: {}}\noverrides: {duration: 2.0}\n")
+
+    def files(d):
+        # The run's wall time (report.md's "in 2.4 s", summary.json's "seconds") is the one thing that may differ.
+        def bytes_of(p):
+            data = p.read_bytes()
+            if p.name == "report.md":
+                data = re.sub(rb" in [0-9.]+ s;", b" in _ s;", data, count=1)
+            if p.name == "summary.json":
+                data = re.sub(rb'"seconds": [0-9.e+-]+', b'"seconds": _', data, count=1)
+            return data
+
+        return {p.relative_to(d).as_posix(): bytes_of(p) for p in sorted(d.rglob("*")) if p.is_file()}
+
+    with_html, without = tmp_path / "html", tmp_path / "plain"
+    assert main(["compare", str(cfg), "--out", str(with_html), "--jobs", "1"]) == 0
+    assert "interactive: " in capsys.readouterr().out
+    assert main(["compare", str(cfg), "--out", str(without), "--jobs", "1", "--no-html"]) == 0
+    assert "interactive: " not in capsys.readouterr().out
+    a, b = files(with_html), files(without)
+    assert set(a) - set(b) == {"report.html"} and set(b) <= set(a)
+    assert len(b) == 1 + 1 + 1 + 7  # report.md, summary.json, summary_iae.png, the seven figures
+    for name in b:
+        assert a[name] == b[name], name
+
+    monkeypatch.setitem(sys.modules, "plotly", None)  # import plotly raises ImportError
+    missing = tmp_path / "missing"
+    assert main(["compare", str(cfg), "--out", str(missing), "--jobs", "1"]) == 0
+    assert "report.html skipped: plotly is not installed (pip install 'backstep[report]')" in capsys.readouterr().out
+    assert set(files(missing)) == set(b)
