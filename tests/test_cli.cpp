@@ -133,7 +133,7 @@ TEST_F(Cli, RunWritesTheLogAndTheMetrics) {
   EXPECT_EQ(j.at("faults"), 0);
   const auto& m = j.at("metrics");
   for (const char* k : {"position_iae_m_s", "position_ise_m2_s", "position_rms_m", "position_max_m",
-                        "position_steady_state_rms_m", "heading_iae_rad_s", "reach_time_s", "reach_threshold_m",
+                        "position_steady_state_rms_m", "position_steady_state_max_m", "heading_iae_rad_s", "reach_time_s", "reach_threshold_m",
                         "angular_acceleration_integral_rad2_s3", "linear_acceleration_integral_m2_s3",
                         "omega_command_total_variation_rad_s", "control_effort_n2m2_s", "torque_max_n_m",
                         "saturated_fraction", "duration_s", "samples"})

@@ -657,7 +657,7 @@ TEST(ConfigOutput, MetricsJsonKeysUnitsAndNullReachTime) {
   const auto& mj = j.at("metrics");
   for (const char* k :
        {"position_iae_m_s", "position_ise_m2_s", "position_rms_m", "position_max_m", "position_steady_state_rms_m",
-        "heading_iae_rad_s", "heading_ise_rad2_s", "heading_rms_rad", "heading_max_rad",
+        "position_steady_state_max_m", "heading_iae_rad_s", "heading_ise_rad2_s", "heading_rms_rad", "heading_max_rad",
         "heading_steady_state_rms_rad", "reach_time_s", "reach_threshold_m", "angular_acceleration_integral_rad2_s3",
         "linear_acceleration_integral_m2_s3", "omega_command_total_variation_rad_s", "control_effort_n2m2_s",
         "torque_max_n_m", "saturated_fraction", "duration_s", "samples"})

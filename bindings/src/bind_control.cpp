@@ -345,6 +345,7 @@ void bind_metrics(py::module_& m) {
   BACKSTEP_METRIC(position_rms, "[m]");
   BACKSTEP_METRIC(position_max, "[m]");
   BACKSTEP_METRIC(position_steady_rms, "RMS over the last 20 % [m]");
+  BACKSTEP_METRIC(position_steady_max, "max over the last 20 % [m]");
   BACKSTEP_METRIC(heading_iae, "[rad s]");
   BACKSTEP_METRIC(heading_ise, "[rad^2 s]");
   BACKSTEP_METRIC(heading_rms, "[rad]");

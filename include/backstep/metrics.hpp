@@ -31,6 +31,7 @@ struct Metrics {
   double position_rms = 0;          ///< [m]
   double position_max = 0;          ///< [m]
   double position_steady_rms = 0;   ///< RMS over the last 20 % [m]
+  double position_steady_max = 0;   ///< max over the last 20 % [m] (a sweep's success criterion)
   double heading_iae = 0;           ///< ∫ |e_θ| dt [rad s]
   double heading_ise = 0;           ///< [rad² s]
   double heading_rms = 0;           ///< [rad]
@@ -48,7 +49,7 @@ struct Metrics {
 };
 
 /// Streaming accumulator. `steady_start` is the time from which the
-/// steady-state RMS is taken (0.8 × the run's duration by default).
+/// steady-state RMS and max are taken (0.8 × the run's duration by default).
 template <class Scalar>
 class MetricsAccumulator {
  public:
@@ -69,6 +70,7 @@ class MetricsAccumulator {
     m_.heading_max = std::max(m_.heading_max, eh);
     if (double(s.t) >= steady_start_ - 1e-9 * T_) {
       steady_pos_ += ep * ep;
+      m_.position_steady_max = std::max(m_.position_steady_max, ep);
       steady_head_ += eh * eh;
       ++steady_n_;
     }

@@ -98,6 +98,7 @@ std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent) {
   metrics["position_rms_m"] = number_or_null(m.position_rms);
   metrics["position_max_m"] = number_or_null(m.position_max);
   metrics["position_steady_state_rms_m"] = number_or_null(m.position_steady_rms);
+  metrics["position_steady_state_max_m"] = number_or_null(m.position_steady_max);
   metrics["heading_iae_rad_s"] = number_or_null(m.heading_iae);
   metrics["heading_ise_rad2_s"] = number_or_null(m.heading_ise);
   metrics["heading_rms_rad"] = number_or_null(m.heading_rms);

@@ -19,7 +19,7 @@ EXPECTED_COLUMNS = (
 
 METRIC_KEYS = {
     "position_iae_m_s", "position_ise_m2_s", "position_rms_m", "position_max_m", "position_steady_state_rms_m",
-    "heading_iae_rad_s", "heading_rms_rad", "heading_max_rad", "reach_time_s", "angular_acceleration_integral_rad2_s3",
+    "position_steady_state_max_m", "heading_iae_rad_s", "heading_rms_rad", "heading_max_rad", "reach_time_s", "angular_acceleration_integral_rad2_s3",
     "control_effort_n2m2_s", "torque_max_n_m", "saturated_fraction", "duration_s", "samples"}
 
 
@@ -161,3 +161,14 @@ def test_the_loop_runs_without_the_gil(scenarios):
     worker.join()
     assert run.done and run.rows == 40000
     assert count > 1000, f"the main thread ran only {count} iterations while C++ simulated"
+
+
+@pytest.mark.parametrize("scenario", ["rectangular.yaml", "circular_mismatch.yaml"])
+def test_steady_state_max_is_the_max_position_error_of_the_last_fifth(scenarios, scenario):
+    # The sweep's success criterion reads this metric; here it is recomputed from the log.
+    r = backstep.simulate(scenarios / scenario, "fixed")
+    t, e = r.log["t"], np.hypot(r.log["e_x"], r.log["e_y"])
+    window = t >= 0.8 * r.config.duration - 1e-9 * r.config.control_period
+    assert r.metrics["position_steady_state_max_m"] == pytest.approx(e[window].max(), rel=1e-12)
+    assert r.metrics["position_steady_state_max_m"] >= r.metrics["position_steady_state_rms_m"]
+    assert e[window].max() < e.max()  # the window leaves out the start

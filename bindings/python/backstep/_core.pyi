@@ -852,6 +852,11 @@ class Metrics:
         [m]
         """
     @property
+    def position_steady_max(self) -> float:
+        """
+        max over the last 20 % [m]
+        """
+    @property
     def position_steady_rms(self) -> float:
         """
         RMS over the last 20 % [m]
