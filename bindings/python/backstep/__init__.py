@@ -9,6 +9,8 @@ ScenarioConfig, load_scenario, Status, ...), plus:
 - :mod:`backstep.figures` -- the paper's figures (x-y path, states, errors, ...)
 - :mod:`backstep.compare` -- every scenario x controller x gain set, report.md
   (``python -m backstep compare config/paper.yaml --out out/paper``)
+- :mod:`backstep.sweep` -- robustness sweeps on Dask, a Parquet dataset, report.md
+  (``python -m backstep sweep config/sweeps/robustness.yaml --out out/sweep``)
 
 Quick start::
 
@@ -27,7 +29,7 @@ __version__ = getattr(_core, "__version__", "0.0.0")
 __all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
                  {"Log", "SimulationResult", "load_scenario", "scenario_config", "simulate"})
 
-_SUBMODULES = ("figures", "compare", "report", "cli")
+_SUBMODULES = ("figures", "compare", "report", "cli", "sweep")
 
 
 def __getattr__(name: str):

@@ -1,6 +1,7 @@
-"""``python -m backstep``: compare controllers, run one scenario, list controllers.
+"""``python -m backstep``: compare controllers, sweep perturbations, run one scenario, list controllers.
 
     python -m backstep compare config/paper.yaml --out out/paper
+    python -m backstep sweep config/sweeps/robustness.yaml --out out/sweep [--workers N] [--scheduler ADDRESS]
     python -m backstep run config/scenarios/circular.yaml --controller fixed --out out/circ [--figures]
     python -m backstep controllers
 
@@ -38,6 +39,24 @@ def _parser() -> argparse.ArgumentParser:
                    help="worker processes (default: %(default)s; 1 runs in this process)")
     c.add_argument("--no-figures", action="store_true", help="tables only")
 
+    s = sub.add_parser("sweep", help="a robustness sweep on Dask: Parquet dataset, report.md",
+                       description="Run every run of SWEEP.yaml (scenarios x controllers x perturbation categories) "
+                                   "on a Dask cluster; write DIR/runs/part-*.parquet (one row per run), "
+                                   "DIR/report.md, DIR/summary.json and DIR/figures/. The format of the sweep file: "
+                                   "config/sweeps/README.md.")
+    s.add_argument("sweep", metavar="SWEEP.yaml", help="sweep file, e.g. config/sweeps/robustness.yaml")
+    s.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
+    s.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local worker processes (default: one per core)")
+    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on an existing Dask cluster, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS, "
+                        "else a local cluster)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true",
+                   help="complete the sweep already in DIR: compute only the runs it lacks (a fresh DIR starts)")
+    g.add_argument("--restart", action="store_true", help="delete the results in DIR first")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar (a line every 10 %% instead)")
+
     r = sub.add_parser("run", help="one scenario: log.csv, metrics.json (and figures)",
                        description="Run one scenario file like `backstep run`, from Python.")
     r.add_argument("scenario", metavar="SCENARIO.yaml")
@@ -70,6 +89,25 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    try:
+        from .sweep import run_sweep
+    except ImportError as e:
+        raise RuntimeError(f"the sweep needs dask[distributed], pyarrow and tqdm ({e}); `make sweep-deps` "
+                           f"installs them into .venv") from None
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers}: expected at least 1")
+    if args.workers is not None and args.scheduler:
+        raise ValueError("--workers starts a local cluster; with --scheduler the cluster's workers run the sweep")
+    try:
+        run_sweep(args.sweep, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                  restart=args.restart, progress=False if args.no_progress else None,
+                  echo=lambda s: print(s, flush=True))
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
 def _run(args: argparse.Namespace) -> int:
     from .simulate import simulate
 
@@ -99,6 +137,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             return _compare(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0

@@ -1,0 +1,106 @@
+# The default robustness study (`make sweep`): the five controllers against
+# perturbed starts, plants and torques on three of the paper's paths, about
+# 10 000 runs. Format: config/sweeps/README.md. Every run of a case (one
+# perturbation) is made with each controller, so they are compared on the
+# same perturbations; a case's random draws come from the seed and its index.
+title: Robustness of the five controllers
+description: >
+  Monte Carlo study of the paper's claims: zero tracking error regardless of
+  the initial position, and robustness to model uncertainty, measured by the
+  success rate per perturbation category and the robustness score (the mean
+  of the category success rates).
+seed: 20090614
+
+scenarios:                       # label: scenario file (relative to this file)
+  circular: ../scenarios/circular.yaml
+  linear: ../scenarios/linear.yaml
+  sinusoidal: ../scenarios/sinusoidal.yaml
+
+controllers: all                 # fixed, adaptive-exact, adaptive-nn, computed-torque, nn-computed-torque
+
+success:                         # a run succeeds when all hold
+  position_tolerance: 0.05       # [m] max true position error over the last 20 % of the run
+  max_faults: 0                  # controller periods that faulted
+  max_saturated_fraction: 0.2    # of the periods with a wheel at its torque limit
+
+batch:
+  seconds: 0.5                   # a task's estimated length (batches of runs, one Dask task each)
+
+categories:
+  initial_pose:
+    description: start on a ring round the reference's start point, with a heading error
+    label: distance from the reference's start [m]
+    parameters:
+      radius: [0.0, 0.5, 1.0, 2.0, 3.5, 5.0]                        # [m]
+      heading_error: {linspace: [0.0, 3.141592653589793, 5]}         # [rad], 0 to pi
+      bearing: {uniform: [-3.141592653589793, 3.141592653589793]}   # [rad], where on the ring
+    samples: 4                   # bearings per (radius, heading error)
+    magnitude: radius
+    overrides:
+      initial_pose: [ref.x + radius * cos(bearing), ref.y + radius * sin(bearing), ref.theta + heading_error]
+
+  mass:
+    description: plant chassis mass x scale (a payload); the controller keeps the nominal model
+    label: chassis mass scale
+    parameters: {scale: {loguniform: [0.5, 2.0]}}
+    samples: 68
+    overrides: {plant.robot.chassis_mass: scale * plant.chassis_mass}
+
+  inertia:
+    description: plant chassis yaw inertia x scale (the wheels' inertias are bounded by their mass and radius)
+    label: chassis inertia scale
+    parameters: {scale: {loguniform: [0.5, 2.0]}}
+    samples: 68
+    overrides: {plant.robot.chassis_inertia: scale * plant.chassis_inertia}
+
+  wheel_radius:
+    description: plant wheel radius x scale (the controller's inverse kinematics keeps the nominal one)
+    label: wheel radius scale
+    parameters: {scale: {uniform: [0.8, 1.2]}}
+    samples: 68
+    overrides: {plant.robot.wheel_radius: scale * plant.wheel_radius}
+
+  half_track:
+    description: plant half-track x scale
+    label: half-track scale
+    parameters: {scale: {uniform: [0.8, 1.2]}}
+    samples: 68
+    overrides: {plant.robot.half_track: scale * plant.half_track}
+
+  com_offset:
+    description: plant centre-of-mass offset ahead of the axle x scale (nominal 5 cm)
+    label: COM offset scale
+    parameters: {scale: {uniform: [0.0, 4.0]}}
+    samples: 68
+    overrides: {plant.robot.com_offset: scale * plant.com_offset}
+
+  friction:
+    description: viscous wheel friction the controllers do not model
+    label: viscous friction [N m s/rad]
+    parameters: {b: {uniform: [0.0, 0.5]}}
+    samples: 68
+    overrides: {plant.friction.viscous: b}
+
+  torque_step:
+    description: a constant load torque on each wheel from t = 0, of random sign per wheel
+    label: load torque per wheel [N m]
+    parameters:
+      torque: {uniform: [0.0, 4.0]}
+      sign_r: {choice: [-1, 1]}
+      sign_l: {choice: [-1, 1]}
+    samples: 68
+    overrides: {plant.disturbance.bias: [sign_r * torque, sign_l * torque]}
+
+  torque_ripple:
+    description: a sinusoidal torque disturbance on each wheel, random frequency and phases
+    label: ripple amplitude per wheel [N m]
+    parameters:
+      amplitude: {uniform: [0.0, 3.0]}
+      frequency: {loguniform: [0.2, 5.0]}
+      phase_r: {uniform: [0.0, 6.283185307179586]}
+      phase_l: {uniform: [0.0, 6.283185307179586]}
+    samples: 68
+    overrides:
+      plant.disturbance.amplitude: [amplitude, amplitude]
+      plant.disturbance.frequency: frequency
+      plant.disturbance.phase: [phase_r, phase_l]
