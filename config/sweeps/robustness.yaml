@@ -42,14 +42,14 @@ categories:
   mass:
     description: plant chassis mass x scale (a payload); the controller keeps the nominal model
     label: chassis mass scale
-    parameters: {scale: {loguniform: [0.5, 2.0]}}
+    parameters: {scale: {loguniform: [0.5, 4.0]}}   # up to a payload of three times the chassis
     samples: 68
     overrides: {plant.robot.chassis_mass: scale * plant.chassis_mass}
 
   inertia:
     description: plant chassis yaw inertia x scale (the wheels' inertias are bounded by their mass and radius)
     label: chassis inertia scale
-    parameters: {scale: {loguniform: [0.5, 2.0]}}
+    parameters: {scale: {loguniform: [0.5, 4.0]}}
     samples: 68
     overrides: {plant.robot.chassis_inertia: scale * plant.chassis_inertia}
 
@@ -77,7 +77,7 @@ categories:
   friction:
     description: viscous wheel friction the controllers do not model
     label: viscous friction [N m s/rad]
-    parameters: {b: {uniform: [0.0, 0.5]}}
+    parameters: {b: {uniform: [0.0, 1.0]}}
     samples: 68
     overrides: {plant.friction.viscous: b}
 

@@ -12,9 +12,21 @@
 Needs dask[distributed], pyarrow and tqdm (``make sweep-deps``).
 """
 
-from .engine import SweepError, SweepResult, local_cluster, run_sweep
-from .plan import Plan, make_plan
-from .spec import SweepSpec, load_sweep
+from __future__ import annotations
 
-__all__ = ["load_sweep", "make_plan", "run_sweep", "local_cluster", "SweepSpec", "Plan", "SweepResult",
-           "SweepError"]
+import importlib
+from typing import Any
+
+# Names -> the module that defines them, imported on first use: a worker that
+# unpickles kernel.run_batch imports the kernel alone (not Dask's client side,
+# pyarrow or matplotlib).
+_EXPORTS = {"load_sweep": "spec", "SweepSpec": "spec", "make_plan": "plan", "Plan": "plan", "run_sweep": "engine",
+            "local_cluster": "engine", "SweepResult": "engine", "SweepError": "engine"}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module 'backstep.sweep' has no attribute {name!r}")

@@ -104,13 +104,6 @@ def _locked(out_dir: str) -> Iterator[None]:
         yield
 
 
-def _probe(paths: List[str]) -> Dict[str, Any]:
-    import backstep
-
-    return {"version": getattr(backstep, "__version__", "?"), "missing": [p for p in paths if not os.path.isfile(p)],
-            "batched": kernel.batched_simulator()}
-
-
 def _check_workers(client: Any, plan: Plan, echo: Callable[[str], None]) -> int:
     import backstep
 
@@ -119,7 +112,7 @@ def _check_workers(client: Any, plan: Plan, echo: Callable[[str], None]) -> int:
         echo("sweep: waiting for a worker to join the cluster ...")
         client.wait_for_workers(1, timeout=120)
     paths = sorted({b.path for b in plan.bases.values()})
-    answers = client.run(_probe, paths)
+    answers = client.run(kernel.worker_probe, paths)
     for worker, a in answers.items():
         if a["missing"]:
             raise SweepError(f"worker {worker} cannot read {a['missing'][0]}: the workers must see the scenario "

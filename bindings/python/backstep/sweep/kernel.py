@@ -18,7 +18,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["Task", "TaskResult", "run_batch", "simulate_runs", "estimated_seconds", "batched_simulator"]
+__all__ = ["Task", "TaskResult", "run_batch", "simulate_runs", "estimated_seconds", "batched_simulator", "worker_probe"]
 
 INTEGER_METRICS = ("samples", "faults")
 
@@ -100,6 +100,14 @@ def run_batch(task: Task) -> TaskResult:
     metrics, errors, batched = simulate_runs(task.scenario, task.controller, task.overrides)
     return TaskResult(task.batch, metrics, errors, time.perf_counter() - t0, batched,
                       f"{socket.gethostname()}:{os.getpid()}")
+
+
+def worker_probe(paths: Sequence[str]) -> Dict[str, Any]:
+    """Run on each worker before a sweep: its backstep version and which scenario files it cannot see."""
+    import backstep
+
+    return {"version": getattr(backstep, "__version__", "?"), "missing": [p for p in paths if not os.path.isfile(p)],
+            "batched": batched_simulator()}
 
 
 # Seconds a run costs, for sizing batches (not for any result): measured on
