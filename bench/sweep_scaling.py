@@ -36,6 +36,31 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
+def busy_fraction(seconds: float = 1.0) -> float:
+    """The share of all cores that was busy over `seconds` (/proc/stat), this process's sleep included."""
+    def sample():
+        with open("/proc/stat") as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+        idle = v[3] + v[4]  # idle + iowait
+        return sum(v) - idle, sum(v)
+
+    b0, t0 = sample()
+    time.sleep(seconds)
+    b1, t1 = sample()
+    return (b1 - b0) / max(1, t1 - t0)
+
+
+def wait_quiet(limit: float = 0.1, patience: float = 300.0) -> float:
+    """Wait (at most `patience` s) until the machine is idle: another build would spoil the timing."""
+    deadline = time.monotonic() + patience
+    while True:
+        busy = busy_fraction()
+        if busy <= limit or time.monotonic() > deadline:
+            return busy
+        print(f"  (machine {100 * busy:.0f} % busy: waiting for it to be idle)", flush=True)
+        time.sleep(5)
+
+
 def bare_batches(args):
     """Run some batches of the plan in this process; returns (runs, seconds)."""
     sweep_path, indices = args
@@ -104,10 +129,12 @@ def main() -> int:
     results: dict = {name: [] for name, _ in configs}
     for rep in range(args.repeat):
         for name, run in configs:
+            busy = wait_quiet()
             r = run()
+            r["busy_before"] = busy
             results[name].append(r)
             print(f"  {name:8s} rep {rep + 1}: {r['runs_per_second']:7.1f} runs/s ({r['runs']} runs in "
-                  f"{r['seconds']:.2f} s)", flush=True)
+                  f"{r['seconds']:.2f} s; machine {100 * busy:.0f} % busy before)", flush=True)
     best = {k: max(v, key=lambda r: r["runs_per_second"]) for k, v in results.items()}
     rate = {k: v["runs_per_second"] for k, v in best.items()}
     summary = {

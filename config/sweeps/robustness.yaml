@@ -82,14 +82,13 @@ categories:
     overrides: {plant.friction.viscous: b}
 
   torque_step:
-    description: a constant load torque on each wheel from t = 0, of random sign per wheel
+    description: a constant load torque on both wheels from t = 0 (a slope, a tow), either sign
     label: load torque per wheel [N m]
     parameters:
       torque: {uniform: [0.0, 4.0]}
-      sign_r: {choice: [-1, 1]}
-      sign_l: {choice: [-1, 1]}
+      sign: {choice: [-1, 1]}      # braking or pushing
     samples: 68
-    overrides: {plant.disturbance.bias: [sign_r * torque, sign_l * torque]}
+    overrides: {plant.disturbance.bias: [sign * torque, sign * torque]}
 
   torque_ripple:
     description: a sinusoidal torque disturbance on each wheel, random frequency and phases
@@ -104,3 +103,29 @@ categories:
       plant.disturbance.amplitude: [amplitude, amplitude]
       plant.disturbance.frequency: frequency
       plant.disturbance.phase: [phase_r, phase_l]
+
+  # Sensing imperfections (issue 12): the keys below are the ones announced for
+  # it; uncomment each category once `backstep keys` lists its keys (and lower
+  # the other categories' samples to stay near 10 000 runs).
+  # sensor_noise:
+  #   description: Gaussian noise on the measured pose and velocity
+  #   label: noise scale (1 = 5 mm, 5 mm, 0.01 rad and 0.02 m/s, 0.02 rad/s)
+  #   parameters: {scale: {uniform: [0.0, 4.0]}}
+  #   samples: 50
+  #   overrides:
+  #     sensors.pose_noise: [0.005 * scale, 0.005 * scale, 0.01 * scale]
+  #     sensors.velocity_noise: [0.02 * scale, 0.02 * scale]
+  #     sensors.seed: seed
+  # delay:
+  #   description: the measurement the controller gets is this old
+  #   label: measurement delay [s]
+  #   parameters: {delay: {uniform: [0.0, 0.1]}}
+  #   samples: 50
+  #   overrides: {sensors.delay: delay}
+  # dropout:
+  #   description: measurements missing at random (the controller's fault path runs)
+  #   label: dropout probability per period
+  #   parameters: {p: {uniform: [0.0, 0.2]}}
+  #   samples: 50
+  #   success: {max_faults: null}      # a dropped measurement is a faulted period by design
+  #   overrides: {sensors.dropout: p, sensors.seed: seed}

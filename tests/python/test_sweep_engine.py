@@ -178,7 +178,7 @@ def test_killing_a_worker_mid_sweep_keeps_every_run_exactly_once(client, heavy_r
     client.wait_for_workers(2, timeout=60)  # the nanny restarted it
 
 
-def test_a_killed_sweep_resumes_computing_only_the_missing_runs(heavy_reference, tmp_path, scenarios):
+def test_a_killed_sweep_resumes_computing_only_the_missing_runs(client, heavy_reference, tmp_path, scenarios):
     heavy = write_heavy(tmp_path, scenarios)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "backstep", "sweep", str(heavy), "--out", str(out), "--workers", "1"]
@@ -194,7 +194,9 @@ def test_a_killed_sweep_resumes_computing_only_the_missing_runs(heavy_reference,
     written = len(parts(out))
     total = len(make_plan(load_sweep(heavy)).batches)
     assert 3 <= written < total, f"the sweep was not interrupted half way ({written} of {total} batches)"
-    resumed = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
+    # The rest on an existing cluster (this module's), as on a remote one: --scheduler ADDRESS.
+    resume = cmd[:-2] + ["--resume", "--scheduler", client.scheduler.address]
+    resumed = subprocess.run(resume, capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     runs = make_plan(load_sweep(heavy)).runs
     assert_every_run_once(out, runs)
@@ -202,7 +204,7 @@ def test_a_killed_sweep_resumes_computing_only_the_missing_runs(heavy_reference,
     line = next(s for s in resumed.stdout.splitlines() if "resuming" in s)
     before = int(line.split("resuming: ")[1].split()[0])
     assert 0 < before < runs and f"computing the other {runs - before}" in line
-    assert f"sweep: {runs - before} runs in" in resumed.stdout
+    assert f"sweep: {runs - before} runs in" in resumed.stdout and "on 2 workers" in resumed.stdout
     # Without --resume a finished directory is refused (exit 2, one line naming it).
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert again.returncode == 2 and "--resume" in again.stderr and str(out) in again.stderr

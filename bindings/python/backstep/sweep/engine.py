@@ -145,6 +145,10 @@ def _prepare(out_dir: str, plan: Plan, resume: bool, restart: bool) -> Manifest:
     return manifest
 
 
+def _plural(n: int, what: str) -> str:
+    return f"{n} {what}{'' if n == 1 else 's'}"
+
+
 def _fmt_time(seconds: float) -> str:
     seconds = max(0, int(round(seconds)))
     return f"{seconds // 60}m{seconds % 60:02d}s" if seconds >= 60 else f"{seconds}s"
@@ -258,7 +262,7 @@ def run_sweep(sweep: Union[str, "os.PathLike[str]", SweepSpec], out_dir: Union[s
                 result.dashboard = getattr(c, "dashboard_link", None)
                 where = "local cluster" if client is None and not (scheduler or os.environ.get(
                     "DASK_SCHEDULER_ADDRESS")) else "cluster"
-                echo(f"sweep: {result.workers} Dask workers ({where} {c.scheduler.address})" +
+                echo(f"sweep: {_plural(result.workers, 'Dask worker')} ({where} {c.scheduler.address})" +
                      (f"; dashboard {result.dashboard}" if result.dashboard else ""))
                 bar = _Progress(n_todo, plan.runs - n_todo, progress, echo)
                 try:
@@ -277,7 +281,7 @@ def run_sweep(sweep: Union[str, "os.PathLike[str]", SweepSpec], out_dir: Union[s
                                       "batched_simulator": result.batched}
                     manifest.add_session(result.session)
             echo(f"sweep: {result.runs_computed} runs in {result.seconds:.1f} s ({result.runs_per_second:.1f} runs/s "
-                 f"on {result.workers} workers; the simulator's own time {result.worker_seconds:.1f} s)")
+                 f"on {_plural(result.workers, 'worker')}; the simulator's own time {result.worker_seconds:.1f} s)")
         if report:
             from .report import write_report
 

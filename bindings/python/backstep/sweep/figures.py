@@ -15,6 +15,7 @@ from .spec import Category, SweepSpec
 __all__ = ["success_vs_magnitude_figure", "start_pose_map_figure", "grid_success_figure", "DPI"]
 
 _MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
+_DASHES = ["-", "--", ":", "-", "-.", "--", ":", "-"]  # curves that coincide stay visible
 
 
 def _colors(spec: SweepSpec) -> Dict[str, str]:
@@ -47,8 +48,8 @@ def success_vs_magnitude_figure(an: Analysis, spec: SweepSpec) -> Figure:
                 m = in_cat & (col["controller"] == c)
                 x, rate, _ = magnitude_curve(col["magnitude"][m], col["success"][m])
                 if x.size:
-                    ax.plot(x, 100 * rate, marker=_MARKERS[i % len(_MARKERS)], markersize=4, color=colors[c],
-                            label=c, linewidth=1.4, alpha=0.9)
+                    ax.plot(x, 100 * rate, marker=_MARKERS[i % len(_MARKERS)], markersize=5 - 0.5 * (i % 3),
+                            color=colors[c], linestyle=_DASHES[i % len(_DASHES)], label=c, linewidth=1.4, alpha=0.85)
             ax.set_title(cat.name)
             ax.set_xlabel(cat.label)
             ax.set_ylim(-5, 105)
@@ -78,14 +79,21 @@ def start_pose_map_figure(an: Analysis, spec: SweepSpec, category: Category) -> 
         heading = wrap_angle(col["start_theta"] - col["ref_theta"])
         extent = float(np.nanmax(np.hypot(ahead[in_cat], left[in_cat]))) if in_cat.any() else 1.0
         arrow = 0.06 * max(extent, 0.5)
+        reach = np.asarray(col["reach_time_s"], dtype=np.float64)
+        finite = reach[in_cat & col["success"] & np.isfinite(reach)]
+        vmax = float(np.percentile(finite, 98)) if finite.size else 1.0
+        image = None
         for ax, c in zip(axes, an.controllers):
             m = in_cat & (col["controller"] == c)
             ok, bad = m & col["success"], m & ~col["success"]
-            for sel, color, z in ((ok, "#9a9a9a", 1), (bad, "#d62728", 2)):
-                if sel.any():
-                    ax.quiver(ahead[sel], left[sel], arrow * np.cos(heading[sel]), arrow * np.sin(heading[sel]),
-                              color=color, angles="xy", scale_units="xy", scale=1, width=0.004, zorder=z)
-                    ax.scatter(ahead[sel], left[sel], s=9, color=color, zorder=z + 0.5)
+            if m.any():
+                ax.quiver(ahead[m], left[m], arrow * np.cos(heading[m]), arrow * np.sin(heading[m]), color="#555555",
+                          angles="xy", scale_units="xy", scale=1, width=0.003, zorder=1)
+            if ok.any():  # successes coloured by how long they took to come within the reach threshold
+                image = ax.scatter(ahead[ok], left[ok], s=14, c=reach[ok], cmap="viridis", vmin=0, vmax=vmax,
+                                   zorder=2)
+            if bad.any():
+                ax.scatter(ahead[bad], left[bad], s=40, marker="X", color="#d62728", zorder=3, label="failed")
             ax.plot([0], [0], marker="*", markersize=12, color="black", zorder=3)
             ax.annotate("", xy=(0.35 * max(extent, 0.5), 0), xytext=(0, 0),
                         arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5}, zorder=3)
@@ -95,8 +103,11 @@ def start_pose_map_figure(an: Analysis, spec: SweepSpec, category: Category) -> 
             ax.set_ylabel("left of the reference [m]")
         for ax in axes[len(an.controllers):]:
             ax.set_visible(False)
+        if image is not None:
+            fig.colorbar(image, ax=list(axes[:len(an.controllers)]), label="reach time [s] (successful runs)",
+                         shrink=0.8)
         fig.suptitle(f"{category.name}: start poses relative to the reference's start (star; black arrow: its "
-                     f"heading)\ngrey arrows: start headings that succeeded, red: that failed")
+                     f"heading)\ngrey arrows: start headings; red X: failed")
     return fig
 
 

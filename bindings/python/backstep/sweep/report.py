@@ -64,24 +64,30 @@ def _figures(out_dir: str, plan: Plan, an: Analysis) -> Dict[str, List[str]]:
 
 
 def _category_findings(an: Analysis, cat: Category) -> List[str]:
+    """Who is most robust in a category, and from which magnitude each controller fails
+    (controllers that fail in the same runs are named together)."""
     col = an.col
-    lines = []
     best, rate = an.best(cat.name)
-    if math.isnan(rate):
-        return lines
+    if math.isnan(rate) or rate == 1 and len(best) == len(an.controllers):
+        return []
     worst = min(an.controllers, key=lambda c: (an.cells[(c, cat.name)].rate, c))
     head = (f"**{cat.name}**: most robust {', '.join(best)} ({_pct(rate)} %)" +
             (f", least {worst} ({_pct(an.cells[(worst, cat.name)].rate)} %)" if worst not in best else ""))
-    fails = []
+    groups: Dict[tuple, List[str]] = {}
     for c in an.controllers:
         m = (col["controller"] == c) & (col["category"] == cat.name) & ~col["success"] & \
             np.asarray([e is None for e in col["error"]], dtype=bool)
         if m.any():
-            fails.append(f"{c} fails {int(m.sum())} of {an.cells[(c, cat.name)].runs} at {cat.label} "
-                         f"{_range(col['magnitude'][m])}")
-    lines.append(head + (": " + "; ".join(fails) + "." if fails else "; every controller met the criterion "
-                                                                       "in every run."))
-    return lines
+            groups.setdefault((tuple(col["case"][m]), ), []).append(c)
+    fails = []
+    for (cases,), names in groups.items():
+        m = (col["controller"] == names[0]) & (col["category"] == cat.name) & np.isin(col["case"], cases)
+        mags = col["magnitude"][m]
+        who = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+        fails.append(f"{who} fail{'s' if len(names) == 1 else ''} {len(cases)} of "
+                     f"{an.cells[(names[0], cat.name)].runs} runs{' (the same runs)' if len(names) > 1 else ''}, "
+                     f"from {cat.label} {np.min(mags):.3g} (failures up to {np.max(mags):.3g})")
+    return [head + ": " + "; ".join(fails) + "."]
 
 
 def _initial_pose_findings(an: Analysis, cat: Category) -> List[str]:
@@ -162,6 +168,7 @@ def render(plan: Plan, an: Analysis, manifest: Optional[Dict[str, Any]], figures
     for c in sorted(ctrl, key=lambda c: -an.score[c] if not math.isnan(an.score[c]) else 1):
         rates = {k: an.cells[(c, k)].rate for k in cats}
         worst = min((k for k in cats if not math.isnan(rates[k])), key=lambda k: rates[k], default="–")
+        worst = worst if worst != "–" and rates[worst] < 1 else "–"
         L.append(f"| {c} | " + " | ".join(_pct(rates[k]) for k in cats) +
                  f" | **{an.score[c]:.3f}** | {worst} |")
     L += ["", "Runs per cell: " + ", ".join(f"{k} {an.cells[(ctrl[0], k)].runs}" for k in cats) + ".", "",
@@ -204,6 +211,9 @@ def render(plan: Plan, an: Analysis, manifest: Optional[Dict[str, Any]], figures
     for cat in spec.categories:
         for line in _category_findings(an, cat):
             L.append(f"- {line}")
+    perfect = [k for k in cats if all(an.cells[(c, k)].runs and an.cells[(c, k)].rate == 1 for c in ctrl)]
+    if perfect:
+        L.append(f"- Every controller met the criterion in every run of: {', '.join(perfect)}.")
     L.append("")
 
     if an.errors:
