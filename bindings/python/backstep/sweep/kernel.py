@@ -18,7 +18,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["Task", "TaskResult", "run_batch", "simulate_runs", "estimated_seconds", "batched_simulator", "worker_probe"]
+__all__ = ["Task", "TaskResult", "run_batch", "simulate_runs", "simulate_loop", "estimated_seconds", "batched_simulator",
+           "worker_probe"]
 
 INTEGER_METRICS = ("samples", "faults")
 
@@ -53,8 +54,9 @@ def _as_column(key: str, values: Sequence[Any]) -> np.ndarray:
     return np.asarray([np.nan if v is None else float(v) for v in values], dtype=np.float64)
 
 
-def _loop(scenario: str, controller: str, overrides: Sequence[Dict[str, Any]]) -> Tuple[Dict[str, np.ndarray],
+def simulate_loop(scenario: str, controller: str, overrides: Sequence[Dict[str, Any]]) -> Tuple[Dict[str, np.ndarray],
                                                                                           List[Optional[str]]]:
+    """simulate() run by run: the reference the batched simulator must equal (and the path without it)."""
     import backstep
 
     rows: List[Optional[Dict[str, Any]]] = []
@@ -90,7 +92,7 @@ def simulate_runs(scenario: str, controller: str, overrides: Sequence[Dict[str, 
         else:
             metrics = {k: _as_column(k, np.asarray(v).tolist()) for k, v in res.metrics.items()}
             return metrics, [None] * len(overrides), True
-    metrics, errors = _loop(scenario, controller, overrides)
+    metrics, errors = simulate_loop(scenario, controller, overrides)
     return metrics, errors, False
 
 

@@ -20,7 +20,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
 from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence
 
