@@ -68,18 +68,18 @@ def bare_batches(args):
 
     plan = make_plan(load_sweep(sweep_path))
     tasks = [plan.task(plan.batches[i]) for i in indices]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     runs = 0
     for t in tasks:
         kernel.run_batch(t)
         runs += len(t.overrides)
-    return runs, time.perf_counter() - t0
+    return runs, time.perf_counter() - t0, time.process_time() - c0
 
 
 def bare(sweep_path: str, processes: int, n_batches: int) -> dict:
     if processes == 1:
-        runs, secs = bare_batches((sweep_path, list(range(n_batches))))
-        return {"runs": runs, "seconds": secs, "runs_per_second": runs / secs}
+        runs, secs, cpu = bare_batches((sweep_path, list(range(n_batches))))
+        return {"runs": runs, "seconds": secs, "runs_per_second": runs / secs, "cpu_seconds": cpu}
     parts = [list(range(i, n_batches, processes)) for i in range(processes)]
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(processes) as pool:
@@ -87,9 +87,10 @@ def bare(sweep_path: str, processes: int, n_batches: int) -> dict:
         t0 = time.perf_counter()
         results = pool.map(bare_batches, [(sweep_path, p) for p in parts])
         wall = time.perf_counter() - t0
-    runs = sum(r for r, _ in results)
-    slowest = max(s for _, s in results)  # both start together; the pair is done when the slower is
-    return {"runs": runs, "seconds": slowest, "runs_per_second": runs / slowest, "wall_with_startup": wall}
+    runs = sum(r[0] for r in results)
+    slowest = max(r[1] for r in results)  # both start together; the pair is done when the slower is
+    return {"runs": runs, "seconds": slowest, "runs_per_second": runs / slowest, "wall_with_startup": wall,
+            "cpu_seconds": sum(r[2] for r in results)}
 
 
 def sweep(sweep_path: str, workers: int) -> dict:
@@ -105,7 +106,8 @@ def sweep(sweep_path: str, workers: int) -> dict:
             r = run_sweep(sweep_path, out, client=client, progress=False, report=False, echo=lambda s: None)
         wall = time.perf_counter() - t0
         return {"runs": r.runs_computed, "seconds": r.seconds, "runs_per_second": r.runs_per_second,
-                "worker_seconds": r.worker_seconds, "cluster_start_seconds": t_cluster, "wall_seconds": wall,
+                "worker_seconds": r.worker_seconds, "cpu_seconds": r.worker_cpu_seconds,
+                "cluster_start_seconds": t_cluster, "wall_seconds": wall,
                 "batches": r.batches_computed, "batched_simulator": r.batched}
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -145,6 +147,9 @@ def main() -> int:
         "overhead_1_worker": 1 - rate["sweep_1"] / rate["bare_1"],
         "overhead_2_workers": 1 - rate["sweep_2"] / rate["bare_2"],
         "cluster_start_seconds": {k: best[k]["cluster_start_seconds"] for k in ("sweep_1", "sweep_2")},
+        # CPU time of the simulator per run: the same work in this process and in a Dask worker
+        "kernel_cpu_ms_per_run": {k: 1e3 * min(r["cpu_seconds"] / r["runs"] for r in v)
+                                  for k, v in results.items()},
         "all": results,
     }
     print(f"runs/s: bare 1 process {rate['bare_1']:.1f}, bare 2 processes {rate['bare_2']:.1f}, "
@@ -153,6 +158,8 @@ def main() -> int:
           f"on 2 processes: {summary['machine_scaling_bare_2_over_1']:.2f}x)")
     print(f"overhead over the bare simulator: {100 * summary['overhead_1_worker']:.1f} % on 1 worker, "
           f"{100 * summary['overhead_2_workers']:.1f} % on 2 (target <= 15 %)")
+    cpu = summary["kernel_cpu_ms_per_run"]
+    print("simulator CPU per run [ms]: " + ", ".join(f"{k} {v:.3f}" for k, v in cpu.items()))
     if args.out:
         os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
         with open(args.out, "w", encoding="utf-8") as f:

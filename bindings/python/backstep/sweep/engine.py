@@ -55,6 +55,7 @@ class SweepResult:
     seconds: float = 0.0  # from the first submission to the last file written
     runs_per_second: float = 0.0
     worker_seconds: float = 0.0  # the kernel's time summed over tasks
+    worker_cpu_seconds: float = 0.0  # the same in CPU time
     workers: int = 0
     batched: Optional[bool] = None
     dashboard: Optional[str] = None
@@ -217,6 +218,7 @@ def _execute(client: Any, plan: Plan, todo: List[Batch], out_dir: str, progress:
             result.batches_computed += 1
             result.runs_computed += len(b.runs)
             result.worker_seconds += res.seconds
+            result.worker_cpu_seconds += res.cpu_seconds
             result.batched = res.batched if result.batched is None else (result.batched and res.batched)
             result.seconds = time.perf_counter() - t0
             progress.update(len(b.runs))
@@ -277,7 +279,9 @@ def run_sweep(sweep: Union[str, "os.PathLike[str]", SweepSpec], out_dir: Union[s
                     result.session = {"started": started, "finished": now(), "runs": result.runs_computed,
                                       "batches": result.batches_computed, "seconds": round(result.seconds, 3),
                                       "runs_per_second": round(result.runs_per_second, 2),
-                                      "worker_seconds": round(result.worker_seconds, 3), "workers": result.workers,
+                                      "worker_seconds": round(result.worker_seconds, 3),
+                                      "worker_cpu_seconds": round(result.worker_cpu_seconds, 3),
+                                      "workers": result.workers,
                                       "batched_simulator": result.batched}
                     manifest.add_session(result.session)
             echo(f"sweep: {result.runs_computed} runs in {result.seconds:.1f} s ({result.runs_per_second:.1f} runs/s "

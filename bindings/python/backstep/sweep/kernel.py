@@ -18,8 +18,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-__all__ = ["Task", "TaskResult", "run_batch", "simulate_runs", "simulate_loop", "estimated_seconds", "batched_simulator",
-           "worker_probe"]
+__all__ = ["Task", "TaskResult", "run_batch", "simulate_runs", "simulate_loop", "estimated_seconds",
+           "batched_simulator", "worker_probe"]
 
 INTEGER_METRICS = ("samples", "faults")
 
@@ -37,7 +37,8 @@ class TaskResult:
     batch: int
     metrics: Dict[str, np.ndarray]  # metric key -> one value per run; "faults" too
     errors: List[Optional[str]]  # per run: None, or why the run could not be made
-    seconds: float  # compute time on the worker
+    seconds: float  # compute time on the worker (wall)
+    cpu_seconds: float  # the computing thread's CPU time (unaffected by other processes on the machine)
     batched: bool  # simulate_batch did the work
     worker: str  # host:pid
 
@@ -98,9 +99,9 @@ def simulate_runs(scenario: str, controller: str, overrides: Sequence[Dict[str, 
 
 def run_batch(task: Task) -> TaskResult:
     """A Dask task: run one batch (on a worker)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     metrics, errors, batched = simulate_runs(task.scenario, task.controller, task.overrides)
-    return TaskResult(task.batch, metrics, errors, time.perf_counter() - t0, batched,
+    return TaskResult(task.batch, metrics, errors, time.perf_counter() - t0, time.thread_time() - c0, batched,
                       f"{socket.gethostname()}:{os.getpid()}")
 
 
