@@ -1,6 +1,6 @@
 # The default robustness study (`make sweep`): the five controllers against
-# perturbed starts, plants and torques on three of the paper's paths, about
-# 10 000 runs. Format: config/sweeps/README.md. Every run of a case (one
+# perturbed starts, plants, torques and sensors on three of the paper's paths,
+# about 10 000 runs. Format: config/sweeps/README.md. Every run of a case (one
 # perturbation) is made with each controller, so they are compared on the
 # same perturbations; a case's random draws come from the seed and its index.
 title: Robustness of the five controllers
@@ -43,52 +43,65 @@ categories:
     description: plant chassis mass x scale (a payload); the controller keeps the nominal model
     label: chassis mass scale
     parameters: {scale: {loguniform: [0.5, 4.0]}}   # up to a payload of three times the chassis
-    samples: 68
+    samples: 42
     overrides: {plant.robot.chassis_mass: scale * plant.chassis_mass}
 
   inertia:
     description: plant chassis yaw inertia x scale (the wheels' inertias are bounded by their mass and radius)
     label: chassis inertia scale
     parameters: {scale: {loguniform: [0.5, 4.0]}}
-    samples: 68
+    samples: 42
     overrides: {plant.robot.chassis_inertia: scale * plant.chassis_inertia}
 
   wheel_radius:
     description: plant wheel radius x scale (the controller's inverse kinematics keeps the nominal one)
     label: wheel radius scale
     parameters: {scale: {uniform: [0.8, 1.2]}}
-    samples: 68
+    samples: 42
     overrides: {plant.robot.wheel_radius: scale * plant.wheel_radius}
 
   half_track:
     description: plant half-track x scale
     label: half-track scale
     parameters: {scale: {uniform: [0.8, 1.2]}}
-    samples: 68
+    samples: 42
     overrides: {plant.robot.half_track: scale * plant.half_track}
 
   com_offset:
     description: plant centre-of-mass offset ahead of the axle x scale (nominal 5 cm)
     label: COM offset scale
     parameters: {scale: {uniform: [0.0, 4.0]}}
-    samples: 68
+    samples: 42
     overrides: {plant.robot.com_offset: scale * plant.com_offset}
 
   friction:
     description: viscous wheel friction the controllers do not model
     label: viscous friction [N m s/rad]
     parameters: {b: {uniform: [0.0, 1.0]}}
-    samples: 68
+    samples: 42
     overrides: {plant.friction.viscous: b}
 
-  torque_step:
+  load_torque:
     description: a constant load torque on both wheels from t = 0 (a slope, a tow), either sign
     label: load torque per wheel [N m]
     parameters:
       torque: {uniform: [0.0, 4.0]}
       sign: {choice: [-1, 1]}      # braking or pushing
-    samples: 68
+    samples: 42
     overrides: {plant.disturbance.bias: [sign * torque, sign * torque]}
+
+  torque_step:
+    description: a push, a torque step on both wheels for 0.5 s, between 30 % and 60 % of the run
+    label: push torque per wheel [N m]
+    parameters:
+      torque: {uniform: [0.0, 10.0]}
+      sign: {choice: [-1, 1]}
+      start: {uniform: [0.3, 0.6]}  # of the run's duration; the robot must recover by 80 %
+    samples: 42
+    overrides:
+      plant.disturbance.step_time: start * duration
+      plant.disturbance.step_duration: 0.5
+      plant.disturbance.step_torque: [sign * torque, sign * torque]
 
   torque_ripple:
     description: a sinusoidal torque disturbance on each wheel, random frequency and phases
@@ -98,34 +111,40 @@ categories:
       frequency: {loguniform: [0.2, 5.0]}
       phase_r: {uniform: [0.0, 6.283185307179586]}
       phase_l: {uniform: [0.0, 6.283185307179586]}
-    samples: 68
+    samples: 42
     overrides:
       plant.disturbance.amplitude: [amplitude, amplitude]
       plant.disturbance.frequency: frequency
       plant.disturbance.phase: [phase_r, phase_l]
 
-  # Sensing imperfections (issue 12): the keys below are the ones announced for
-  # it; uncomment each category once `backstep keys` lists its keys (and lower
-  # the other categories' samples to stay near 10 000 runs).
-  # sensor_noise:
-  #   description: Gaussian noise on the measured pose and velocity
-  #   label: noise scale (1 = 5 mm, 5 mm, 0.01 rad and 0.02 m/s, 0.02 rad/s)
-  #   parameters: {scale: {uniform: [0.0, 4.0]}}
-  #   samples: 50
-  #   overrides:
-  #     sensors.pose_noise: [0.005 * scale, 0.005 * scale, 0.01 * scale]
-  #     sensors.velocity_noise: [0.02 * scale, 0.02 * scale]
-  #     sensors.seed: seed
-  # delay:
-  #   description: the measurement the controller gets is this old
-  #   label: measurement delay [s]
-  #   parameters: {delay: {uniform: [0.0, 0.1]}}
-  #   samples: 50
-  #   overrides: {sensors.delay: delay}
-  # dropout:
-  #   description: measurements missing at random (the controller's fault path runs)
-  #   label: dropout probability per period
-  #   parameters: {p: {uniform: [0.0, 0.2]}}
-  #   samples: 50
-  #   success: {max_faults: null}      # a dropped measurement is a faulted period by design
-  #   overrides: {sensors.dropout: p, sensors.seed: seed}
+  torque_noise:
+    description: Gaussian torque noise on each wheel, a new sample every control period
+    label: torque noise sigma per wheel [N m]
+    parameters: {sigma: {uniform: [0.0, 3.0]}}
+    samples: 42
+    overrides: {plant.disturbance.noise: sigma, plant.disturbance.noise_seed: seed}
+
+  sensor_noise:
+    description: Gaussian noise on the measured pose and velocity (the criterion reads the true error)
+    label: noise scale (1 = 5 mm, 5 mm, 0.01 rad; 0.02 m/s, 0.02 rad/s)
+    parameters: {scale: {uniform: [0.0, 4.0]}}
+    samples: 42
+    overrides:
+      sensors.pose_noise: [0.005 * scale, 0.005 * scale, 0.01 * scale]
+      sensors.velocity_noise: [0.02 * scale, 0.02 * scale]
+      sensors.seed: seed
+
+  delay:
+    description: the measurement the controller gets is this many control periods old
+    label: measurement delay [control periods of 10 ms]
+    parameters: {periods: {integers: [0, 10]}}
+    samples: 42
+    overrides: {sensors.delay: periods * control_period}
+
+  dropout:
+    description: measurements lost at random (NaN; the controller's fault path runs)
+    label: dropout probability per period
+    parameters: {p: {uniform: [0.0, 0.2]}}
+    samples: 42
+    success: {max_faults: null}      # a lost measurement is a faulted period by design
+    overrides: {sensors.dropout: p, sensors.seed: seed}

@@ -145,6 +145,6 @@ def test_the_default_study_is_a_valid_sweep_of_about_ten_thousand_runs(repo):
     assert {c.type for c in plan.spec.controllers} == set(backstep.controller_types())
     cats = {c.name for c in plan.spec.categories}
     assert {"initial_pose", "mass", "inertia", "wheel_radius", "half_track", "com_offset", "friction",
-            "torque_step"} <= cats
+            "load_torque", "torque_step", "torque_noise", "sensor_noise", "delay", "dropout"} <= cats
     start = [c for c in plan.spec.categories if c.name == "initial_pose"][0]
     assert max(start.grid[0].args) >= 5.0 and max(start.grid[1].args) == pytest.approx(math.pi)
