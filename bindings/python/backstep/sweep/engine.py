@@ -67,13 +67,20 @@ def local_cluster(workers: Optional[int] = None, dashboard: Union[str, None] = "
     """A LocalCluster as the sweep uses it: `workers` single-threaded processes on 127.0.0.1.
 
     dashboard=None: no dashboard (the scheduler's HTTP endpoints then take a free port, not 8787).
+
+    Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536 (to hand freed memory back to the OS).
+    That turns off glibc's adaptive mmap threshold, so every run's log buffer (about 1 MB) is mapped
+    and unmapped afresh: 188 page faults a run instead of 7 and the simulator 28 % slower (measured,
+    circular scenario, 4000 periods). These workers are short-lived; they keep glibc's defaults.
     """
+    import dask
     from distributed import LocalCluster
 
     if dashboard is None:
         kwargs.setdefault("scheduler_kwargs", {}).setdefault("dashboard_address", "127.0.0.1:0")
-    return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        host="127.0.0.1", dashboard_address=dashboard, silence_logs=logging.ERROR, **kwargs)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                            host="127.0.0.1", dashboard_address=dashboard, silence_logs=logging.ERROR, **kwargs)
 
 
 @contextlib.contextmanager
