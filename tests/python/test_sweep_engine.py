@@ -104,7 +104,7 @@ def test_a_small_sweep_on_two_worker_processes(client, reference):
     pids = client.run(os.getpid)
     assert len(pids) == 2 and len(set(pids.values())) == 2 and os.getpid() not in pids.values()
     # glibc's malloc defaults, not Dask's trim threshold (which costs the simulator 28 %, see local_cluster)
-    assert set(client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_").values()) == {None}
+    assert set(client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_")).values()) == {None}
     assert plan.runs == 52 and len(plan.batches) == 20
     assert len(parts(out)) == len(plan.batches)
     assert_every_run_once(out, plan.runs)
