@@ -148,3 +148,42 @@ def test_the_default_study_is_a_valid_sweep_of_about_ten_thousand_runs(repo):
             "load_torque", "torque_step", "torque_noise", "sensor_noise", "delay", "dropout"} <= cats
     start = [c for c in plan.spec.categories if c.name == "initial_pose"][0]
     assert max(start.grid[0].args) >= 5.0 and max(start.grid[1].args) == pytest.approx(math.pi)
+
+
+# Dropout: lost measurements are faulted periods by design, so that category may lift the fault limit.
+DROPOUT = """\
+seed: 5
+scenarios: {{circular: {scenarios}/circular.yaml}}
+controllers: [fixed]
+overrides: {{duration: 3.0}}
+success: {{position_tolerance: 1.0, max_saturated_fraction: 0.5}}
+categories:
+  strict:
+    parameters: {{p: [0.2]}}
+    overrides: {{sensors.dropout: p, sensors.seed: 11}}
+  faults_allowed:
+    parameters: {{p: [0.2]}}
+    success: {{max_faults: null}}
+    overrides: {{sensors.dropout: p, sensors.seed: 11}}
+"""
+
+
+def test_a_category_may_relax_the_criterion_and_only_its_runs_are_judged_by_it(tmp_path, scenarios):
+    from backstep.sweep import kernel
+    from backstep.sweep.store import batch_table
+
+    plan = make_plan(load_sweep(write(tmp_path, DROPOUT.format(scenarios=scenarios))))
+    crit = {c.name: c.criterion for c in plan.spec.categories}
+    assert crit["strict"].max_faults == 0 and crit["faults_allowed"].max_faults is None
+    # the rest is inherited from the file's criterion
+    assert crit["faults_allowed"].position_tolerance == 1.0 and crit["faults_allowed"].max_saturated_fraction == 0.5
+    rows = {}
+    for b in plan.batches:
+        for row in batch_table(plan, b, kernel.run_batch(plan.task(b))).to_pylist():
+            rows[row["category"]] = row
+    # the same run (the same sensor seed, so the same dropouts) ...
+    assert rows["strict"]["faults"] == rows["faults_allowed"]["faults"] > 0
+    assert rows["strict"]["pass_position"] and rows["faults_allowed"]["pass_position"]
+    # ... fails where faults count and succeeds where they do not
+    assert not rows["strict"]["success"] and not rows["strict"]["pass_faults"]
+    assert rows["faults_allowed"]["success"] and rows["faults_allowed"]["pass_faults"]
