@@ -96,10 +96,10 @@ categories:
     parameters:
       torque: {uniform: [0.0, 10.0]}
       sign: {choice: [-1, 1]}
-      start: {uniform: [0.3, 0.6]}  # of the run's duration; the robot must recover by 80 %
+      at: {uniform: [0.3, 0.6]}     # of the run's duration; the robot must recover by 80 %
     samples: 42
     overrides:
-      plant.disturbance.step_time: start * duration
+      plant.disturbance.step_time: at * duration
       plant.disturbance.step_duration: 0.5
       plant.disturbance.step_torque: [sign * torque, sign * torque]
 
