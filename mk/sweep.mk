@@ -26,7 +26,7 @@ $(SWEEP_DEPS_STAMP): | $(VENV)/bin/python
 sweep-deps: $(SWEEP_DEPS_STAMP)
 
 sweep: python sweep-deps
-	$(PY) -m backstep sweep $(SWEEP_CONFIG) --out $(SWEEP_OUT) --resume \
+	$(PY) -m backstep sweep $(SWEEP_CONFIG) --out $(SWEEP_OUT) $(if $(filter --restart,$(SWEEP_ARGS)),,--resume) \
 	  $(if $(SWEEP_WORKERS),--workers $(SWEEP_WORKERS)) $(SWEEP_ARGS)
 
 bench-sweep-engine: python sweep-deps
