@@ -210,3 +210,22 @@ def test_a_killed_sweep_resumes_computing_only_the_missing_runs(client, heavy_re
     # Without --resume a finished directory is refused (exit 2, one line naming it).
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert again.returncode == 2 and "--resume" in again.stderr and str(out) in again.stderr
+
+
+def test_a_session_that_computed_nothing_does_not_block_the_next(tmp_path, scenarios):
+    """A sweep that could not reach its cluster leaves sweep.json only: the same command may run again."""
+    from backstep.sweep.engine import OutputDirError, _prepare
+    from backstep.sweep.store import Manifest, write_part
+
+    plan = make_plan(load_sweep(write_sweep(tmp_path, scenarios)))
+    out = tmp_path / "out"
+    out.mkdir()
+    Manifest(str(out)).start(plan)
+    assert _prepare(str(out), plan, resume=False, restart=False).data["fingerprint"] == plan.fingerprint
+    # once a batch is written, only --resume or --restart go on
+    import pyarrow as pa
+
+    write_part(str(out), 0, pa.table({"run": [0]}))
+    with pytest.raises(OutputDirError, match="--resume completes it"):
+        _prepare(str(out), plan, resume=False, restart=False)
+    assert _prepare(str(out), plan, resume=True, restart=False).data is not None

@@ -147,7 +147,7 @@ def _prepare(out_dir: str, plan: Plan, resume: bool, restart: bool) -> Manifest:
     if manifest.data.get("fingerprint") != plan.fingerprint:
         raise OutputDirError(f"{out_dir}: holds the results of another sweep ({manifest.data.get('sweep_file')}, "
                              f"or this file before a change); choose another --out, or --restart to delete them")
-    if not resume:
+    if not resume and has_parts:  # a session that computed nothing (no cluster, say) left nothing to keep
         raise OutputDirError(f"{out_dir}: already holds results of this sweep; --resume completes it, "
                              f"--restart starts over")
     return manifest
