@@ -214,6 +214,8 @@ def test_a_killed_sweep_resumes_computing_only_the_missing_runs(client, heavy_re
 
 def test_a_session_that_computed_nothing_does_not_block_the_next(tmp_path, scenarios):
     """A sweep that could not reach its cluster leaves sweep.json only: the same command may run again."""
+    import pyarrow as pa
+
     from backstep.sweep.engine import OutputDirError, _prepare
     from backstep.sweep.store import Manifest, write_part
 
@@ -223,8 +225,6 @@ def test_a_session_that_computed_nothing_does_not_block_the_next(tmp_path, scena
     Manifest(str(out)).start(plan)
     assert _prepare(str(out), plan, resume=False, restart=False).data["fingerprint"] == plan.fingerprint
     # once a batch is written, only --resume or --restart go on
-    import pyarrow as pa
-
     write_part(str(out), 0, pa.table({"run": [0]}))
     with pytest.raises(OutputDirError, match="--resume completes it"):
         _prepare(str(out), plan, resume=False, restart=False)
