@@ -2,6 +2,7 @@
 // input) leave the weights unchanged, the steps never allocate, 1-wide
 // layers work, and AffineMap maps a range onto the unit interval.
 
+#include "backstep/sigmoid_net_text.hpp"
 #include "support/sigmoid_net_testing.hpp"
 
 namespace {
@@ -218,7 +219,7 @@ void check_small_net(Net net) {
   Net copy = net;
   copy.initialize(1, S(0));
   std::string err;
-  ASSERT_TRUE(copy.from_text(net.to_text(), &err)) << err;
+  ASSERT_TRUE(from_text(copy, to_text(net), &err)) << err;
   EXPECT_TRUE(bit_equal(copy.V(), net.V()));
   EXPECT_TRUE(bit_equal(copy.W(), net.W()));
 }

@@ -1,6 +1,7 @@
 // SigmoidNet's text format: bit-exact round trips (both output kinds, double
 // and float) and malformed text rejected with a message naming the line.
 
+#include "backstep/sigmoid_net_text.hpp"
 #include "support/sigmoid_net_testing.hpp"
 
 namespace {
@@ -26,17 +27,17 @@ TYPED_TEST(SigmoidNetText, TextRoundTripIsBitExact) {
   V(4, 4) = std::numeric_limits<S>::min();
   V(5, 0) = S(0.1);
   a.set_V(V);
-  const std::string text = a.to_text();
+  const std::string text = to_text(a);
   EXPECT_EQ(text.rfind("backstep-sigmoidnet 1\n4 10 3 linear\nV\n", 0), 0u) << text;
 
   Net b;
   b.initialize(1, S(1));
   std::string err;
-  ASSERT_TRUE(b.from_text(text, &err)) << err;
+  ASSERT_TRUE(from_text(b, text, &err)) << err;
   EXPECT_TRUE(bit_equal(a.V(), b.V()));
   EXPECT_TRUE(bit_equal(a.W(), b.W()));
   EXPECT_TRUE(std::signbit(b.V()(2, 2)));
-  EXPECT_EQ(b.to_text(), text);
+  EXPECT_EQ(to_text(b), text);
 
   // CRLF line endings, extra spaces and trailing blank lines are accepted.
   std::string crlf;
@@ -47,7 +48,7 @@ TYPED_TEST(SigmoidNetText, TextRoundTripIsBitExact) {
   }
   crlf += "\r\n\n";
   Net c;
-  ASSERT_TRUE(c.from_text(crlf, &err)) << err;
+  ASSERT_TRUE(from_text(c, crlf, &err)) << err;
   EXPECT_TRUE(bit_equal(a.V(), c.V()));
   EXPECT_TRUE(bit_equal(a.W(), c.W()));
 
@@ -56,7 +57,7 @@ TYPED_TEST(SigmoidNetText, TextRoundTripIsBitExact) {
   Net e;
   e.initialize(77, S(3));
   Net f;
-  ASSERT_TRUE(f.from_text(e.to_text(), &err)) << err;
+  ASSERT_TRUE(from_text(f, to_text(e), &err)) << err;
   e.forward(x);
   f.forward(x);
   EXPECT_TRUE(bit_equal(e.output(), f.output()));
@@ -69,16 +70,16 @@ TYPED_TEST(SigmoidNetText, TextRoundTripScaledSigmoidKeepsRange) {
   typename Net::Output hi(S(0.8), S(2.7), S(0.3));
   Net a(lo, hi);
   a.initialize(5, S(0));
-  const std::string text = a.to_text();
+  const std::string text = to_text(a);
   EXPECT_EQ(text.rfind("backstep-sigmoidnet 1\n4 10 3 scaled_sigmoid\nrange ", 0), 0u) << text;
   Net b(test_lo<S>(), test_hi<S>());
   std::string err;
-  ASSERT_TRUE(b.from_text(text, &err)) << err;
+  ASSERT_TRUE(from_text(b, text, &err)) << err;
   EXPECT_TRUE(bit_equal(b.range_lo(), lo));
   EXPECT_TRUE(bit_equal(b.range_hi(), hi));
   EXPECT_TRUE(bit_equal(a.V(), b.V()));
   EXPECT_TRUE(bit_equal(a.W(), b.W()));
-  EXPECT_EQ(b.to_text(), text);
+  EXPECT_EQ(to_text(b), text);
   const typename Net::Input x(S(0.1), S(-0.2), S(0.3), S(0.4));
   a.forward(x);
   b.forward(x);
@@ -113,7 +114,7 @@ TYPED_TEST(SigmoidNetText, MalformedTextIsRejectedWithMessage) {
   using Scaled = SigmoidNet<S, 4, 10, 3, OutputKind::scaled_sigmoid>;
   Net src;
   src.initialize(9, S(0));
-  const std::string good = src.to_text();
+  const std::string good = to_text(src);
   // Lines: 1 header, 2 sizes, 3 "V", 4..13 V rows, 14 "W", 15..17 W rows.
   const std::string huge = sizeof(S) == 8 ? "1e999" : "1e39";
 
@@ -156,17 +157,17 @@ TYPED_TEST(SigmoidNetText, MalformedTextIsRejectedWithMessage) {
     const auto V0 = net.V();
     const auto W0 = net.W();
     std::string err;
-    EXPECT_FALSE(net.from_text(c.text, &err)) << c.name;
+    EXPECT_FALSE(from_text(net, c.text, &err)) << c.name;
     EXPECT_NE(err.find(c.expect), std::string::npos)
         << c.name << ": message was '" << err << "', expected to contain '" << c.expect << "'";
     EXPECT_TRUE(bit_equal(net.V(), V0)) << c.name;
     EXPECT_TRUE(bit_equal(net.W(), W0)) << c.name;
-    EXPECT_FALSE(net.from_text(c.text)) << c.name;  // error pointer is optional
+    EXPECT_FALSE(from_text(net, c.text)) << c.name;  // error pointer is optional
   }
 
   // Scaled-sigmoid specific problems.
   Scaled ssrc(test_lo<S>(), test_hi<S>());
-  const std::string sgood = ssrc.to_text();
+  const std::string sgood = to_text(ssrc);
   const Case scases[] = {
       {"linear text into scaled net", good, "expected '4 10 3 scaled_sigmoid'"},
       {"missing range", with_line(sgood, 3, "V"), "line 3 (range): expected 'range' followed by 6"},
@@ -178,7 +179,7 @@ TYPED_TEST(SigmoidNetText, MalformedTextIsRejectedWithMessage) {
     Scaled net(test_lo<S>(), test_hi<S>());
     const auto V0 = net.V();
     std::string err;
-    EXPECT_FALSE(net.from_text(c.text, &err)) << c.name;
+    EXPECT_FALSE(from_text(net, c.text, &err)) << c.name;
     EXPECT_NE(err.find(c.expect), std::string::npos)
         << c.name << ": message was '" << err << "', expected to contain '" << c.expect << "'";
     EXPECT_TRUE(bit_equal(net.V(), V0)) << c.name;
@@ -187,7 +188,7 @@ TYPED_TEST(SigmoidNetText, MalformedTextIsRejectedWithMessage) {
   }
   std::string err;
   Net net;
-  net.from_text(replaced(good, "4 10 3 linear", "4 8 3 linear"), &err);
+  from_text(net, replaced(good, "4 10 3 linear", "4 8 3 linear"), &err);
   std::printf("  [example message] %s\n", err.c_str());
 }
 

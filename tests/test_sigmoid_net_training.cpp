@@ -302,6 +302,18 @@ TYPED_TEST(SigmoidNetTraining, InvalidConfigurationThrows) {
   huge_hi(0) = std::numeric_limits<S>::max();  // hi - lo overflows
   EXPECT_THROW(Sc(huge_lo, huge_hi), backstep::InvalidParameter);
 
+  // set_range validates as the constructor does, and a rejected range changes nothing.
+  Sc ranged(lo, hi);
+  EXPECT_THROW(ranged.set_range(hi, lo), backstep::InvalidParameter);
+  EXPECT_THROW(ranged.set_range(lo, bad), backstep::InvalidParameter);
+  EXPECT_TRUE(ranged.range_lo() == lo && ranged.range_hi() == hi);
+  const typename Sc::Output lo2 = lo * S(2), hi2 = hi * S(2) + Sc::Output::Ones();
+  ranged.set_range(lo2, hi2);
+  EXPECT_TRUE(ranged.range_lo() == lo2 && ranged.range_hi() == hi2);
+  EXPECT_FALSE(ranged.has_forward());
+  ASSERT_EQ(ranged.forward(Sc::Input::Zero()), Status::ok);
+  EXPECT_TRUE(((ranged.output() - lo2).array() > S(0)).all() && ((hi2 - ranged.output()).array() > S(0)).all());
+
   Lin net;
   const auto V0 = net.V();
   auto Vbad = V0;

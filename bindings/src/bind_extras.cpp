@@ -8,6 +8,7 @@
 #if __has_include("backstep/sigmoid_net.hpp") && __has_include("backstep/direct_model.hpp")
 #include "backstep/direct_model.hpp"
 #include "backstep/sigmoid_net.hpp"
+#include "backstep/sigmoid_net_text.hpp"
 #define BACKSTEP_HAS_SIGMOID_NET 1
 #else
 #define BACKSTEP_HAS_SIGMOID_NET 0
@@ -71,12 +72,13 @@ void bind_sigmoid_net(py::module_& m) {
           "train", [](N& n, const typename N::Output& target, S learning_rate) { return n.train(target, learning_rate); },
           py::arg("target"), py::arg("learning_rate"))
       .def_property_readonly("last_step_clipped", &N::last_step_clipped)
-      .def("to_text", &N::to_text, "The weights in the text format `backstep identify` writes.")
+      .def(
+          "to_text", [](const N& n) { return to_text(n); }, "The weights in the text format `backstep identify` writes.")
       .def(
           "from_text",
           [](N& n, const std::string& text) {
             std::string error;
-            if (!n.from_text(text, &error)) throw py::value_error("SigmoidNet.from_text: " + error);
+            if (!from_text(n, text, &error)) throw py::value_error("SigmoidNet.from_text: " + error);
           },
           py::arg("text"), "Load weights written by to_text(); raises ValueError and keeps the net on a problem.");
 

@@ -13,6 +13,7 @@
 #include "backstep/controller.hpp"
 #include "backstep/direct_model.hpp"
 #include "backstep/identification.hpp"
+#include "backstep/sigmoid_net_text.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
 
@@ -212,7 +213,7 @@ DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationRep
   if (!s.controller.direct_model_weights_text.empty()) {
     typename DirectModel<Scalar>::Net net = model.net();
     std::string error;
-    if (!net.from_text(s.controller.direct_model_weights_text, &error))
+    if (!from_text(net, s.controller.direct_model_weights_text, &error))
       throw std::invalid_argument("controller.direct_model.weights: " + error);
     model.set_initial_weights(net);
   } else if (s.controller.pretrain) {

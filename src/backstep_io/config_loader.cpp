@@ -20,6 +20,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "backstep/sigmoid_net_text.hpp"
+
 namespace backstep::io {
 
 namespace {
@@ -1165,7 +1167,7 @@ struct Loader {
     s.cfg.controller.direct_model_weights_text = read_text_file(path, &error);
     if (!error.empty()) fail(at, key, key + " = " + s.weights + ": cannot read " + path + ": " + error);
     DirectModel<double>::Net net;
-    if (!net.from_text(s.cfg.controller.direct_model_weights_text, &error))
+    if (!from_text(net, s.cfg.controller.direct_model_weights_text, &error))
       fail(at, key, key + " = " + s.weights + ": " + error);
   }
 

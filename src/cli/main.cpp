@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "backstep/scenario.hpp"
+#include "backstep/sigmoid_net_text.hpp"
 #include "backstep_io/config_loader.hpp"
 #include "backstep_io/output.hpp"
 
@@ -213,7 +214,7 @@ int cmd_identify(const std::string& scenario, const std::vector<std::string>& se
   if (path.has_parent_path()) prepare_out_dir(path.parent_path().string());
   backstep::IdentificationReport report;
   const backstep::DirectModel<double> model = backstep::make_direct_model<double>(cfg, &report);
-  const std::string text = model.net().to_text();
+  const std::string text = to_text(model.net());
   std::FILE* f = std::fopen(out.c_str(), "wb");
   if (!f) throw UsageError("--out " + out + ": cannot open for writing: " + std::strerror(errno));
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
