@@ -9,11 +9,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
 #include <string>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "backstep_io/config_loader.hpp"
@@ -482,6 +484,70 @@ TEST(ConfigErrors, DuplicateKey) {
                       "duration: duplicate key (first given at line 1)");
   expect_string_error("duration: 5\ntrajectory: {type: linear, speed: 1, speed: 2}\n", 2, "trajectory.speed",
                       "duplicate key");
+}
+
+TEST(ConfigAliases, SmallAliasesAreCopies) {
+  const ScenarioConfig c = load(std::string(kMinimal) +
+                                "robot: &r {chassis_mass: 18, half_track: 0.25}\nplant: {robot: *r}\n");
+  EXPECT_EQ(c.robot.chassis_mass, 18.0);
+  EXPECT_EQ(c.plant.robot.chassis_mass, 18.0);
+  EXPECT_EQ(c.plant.robot.half_track, 0.25);
+}
+
+// tests/fuzz/corpus/config/alias_bomb.yaml: ten anchors of ten references,
+// 10^9 values once every alias is copied. Loaded in a child process whose
+// address space is capped at 512 MiB (not under AddressSanitizer, which
+// reserves terabytes), so a loader without the cap fails here with
+// bad_alloc in a second instead of taking the machine's memory.
+TEST(ConfigAliases, AliasBombFailsFastInLittleMemory) {
+  const std::string path = backstep::test::source_dir() + "/tests/fuzz/corpus/config/alias_bomb.yaml";
+  const auto load_in_little_memory = [&path] {
+#if !defined(__SANITIZE_ADDRESS__)
+    const rlim_t cap = rlim_t(512) << 20;
+    const rlimit limit{cap, cap};
+    if (setrlimit(RLIMIT_AS, &limit) != 0) std::_Exit(3);
+#endif
+    try {
+      load_scenario(path);
+    } catch (const ConfigError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      std::_Exit(0);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "not a ConfigError: %s\n", e.what());
+      std::_Exit(2);
+    }
+    std::_Exit(1);
+  };
+  // The file and the line of one of the bomb's keys (lines 3-12), the key
+  // path into the copies and the limit.
+  EXPECT_EXIT(load_in_little_memory(), ::testing::ExitedWithCode(0),
+              "alias_bomb\\.yaml:([3-9]|1[0-2]): [a-j](\\[[0-9]\\])+: the document expands to more than [0-9]+ "
+              "values \\(each YAML alias expands to a copy");
+}
+
+/// Load `yaml`, expect the nesting cap's error at or after `min_line`, about
+/// a key under `key_prefix`.
+void expect_too_deep(const std::string& yaml, int min_line, const std::string& key_prefix) {
+  try {
+    load(yaml);
+    ADD_FAILURE() << "loaded a document nested 100 levels deep";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("levels deep"), std::string::npos) << what;
+    EXPECT_GE(e.line, min_line) << what;
+    EXPECT_EQ(e.key.rfind(key_prefix, 0), 0u) << what;
+    EXPECT_EQ(what.rfind("t.yaml:" + std::to_string(e.line) + ": ", 0), 0u) << what;
+  }
+}
+
+TEST(ConfigAliases, NestingIsCapped) {
+  // A chain of anchors nests one level deeper per anchor than the text shows.
+  std::string chain = std::string(kMinimal) + "x0: &x0 1\n";
+  for (int i = 1; i <= 100; ++i)
+    chain += "x" + std::to_string(i) + ": &x" + std::to_string(i) + " [*x" + std::to_string(i - 1) + "]\n";
+  expect_too_deep(chain, 5, "x");
+  // And plainly written nesting, 100 lists deep.
+  expect_too_deep(std::string(kMinimal) + "x: " + std::string(100, '[') + std::string(100, ']') + "\n", 4, "x[0]");
 }
 
 TEST(ConfigErrors, MissingFiles) {

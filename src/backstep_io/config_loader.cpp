@@ -85,7 +85,29 @@ std::string join_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
 }
 
-Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const std::string& path) {
+// YAML aliases share one node in yaml-cpp, but the tree below copies every
+// reference: ten anchors of ten references each would make a billion nodes. A
+// scenario has a few hundred nodes (an inline waypoint list a few thousand),
+// so a document may expand to at most kMaxNodes nodes, kMaxDepth deep; the
+// depth cap also bounds the recursion (a chain of anchors nests deeper than
+// the text looks).
+constexpr std::size_t kMaxNodes = 100000;
+constexpr int kMaxDepth = 64;
+
+/// What the expansion of one document has used so far.
+struct Expansion {
+  std::size_t nodes = 0;
+};
+
+[[noreturn]] void fail_expansion(const Origin& at, const std::string& path, const std::string& what) {
+  fail(at, path, (path.empty() ? std::string() : path + ": ") + what +
+                     " (each YAML alias expands to a copy; a long waypoint list belongs in trajectory.csv)");
+}
+
+/// `key_line` is the line of the innermost map key above this value: where
+/// the reference is written (an alias's own mark is its anchor's).
+Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, int key_line, const std::string& path,
+               int depth, Expansion& used) {
   Node n;
   n.at = file;
   // A null value's mark points at the next token: use the key's line.
@@ -93,6 +115,12 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
   n.at.line = from_override(file)                       ? 0
               : (y.IsNull() || y.Mark().is_null()) ? fallback_line
                                                    : y.Mark().line + 1;
+  Origin holder = file;
+  holder.line = from_override(file) ? 0 : key_line;
+  if (++used.nodes > kMaxNodes)
+    fail_expansion(holder, path, "the document expands to more than " + std::to_string(kMaxNodes) + " values");
+  if (depth > kMaxDepth)
+    fail_expansion(holder, path, "nested more than " + std::to_string(kMaxDepth) + " levels deep");
   switch (y.Type()) {
     case YAML::NodeType::Undefined:
     case YAML::NodeType::Null:
@@ -107,7 +135,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
       n.kind = Node::Kind::seq;
       std::size_t i = 0;
       for (const YAML::Node& item : y) {
-        n.seq.push_back(from_yaml(item, file, n.at.line, path + "[" + std::to_string(i) + "]"));
+        n.seq.push_back(from_yaml(item, file, n.at.line, key_line, path + "[" + std::to_string(i) + "]", depth + 1, used));
         ++i;
       }
       break;
@@ -127,7 +155,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
         const auto [pos, inserted] = first_line.emplace(key, key_at.line);
         if (!inserted)
           fail(key_at, full, full + ": duplicate key (first given at line " + std::to_string(pos->second) + ")");
-        n.map.push_back({key, key_at, from_yaml(it->second, file, key_at.line, full)});
+        n.map.push_back({key, key_at, from_yaml(it->second, file, key_at.line, key_at.line, full, depth + 1, used)});
       }
       break;
     }
@@ -146,7 +174,8 @@ Node parse_yaml(const std::string& text, const Origin& file, const std::string& 
     const std::string what = key_for_errors.empty() ? "not valid YAML: " : key_for_errors + ": not valid YAML: ";
     fail(at, key_for_errors, what + e.msg);
   }
-  return from_yaml(y, file, 1, "");
+  Expansion used;
+  return from_yaml(y, file, 1, 1, "", 0, used);
 }
 
 std::string read_text_file(const std::string& path, std::string* error) {
