@@ -67,5 +67,21 @@ add_test(NAME install_consumer
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
     -DGENERATOR=${CMAKE_GENERATOR}
+    -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
+
+# examples/embed: the smallest robot loop, against the installed package and
+# the installed circular scenario (find_package, backstep::core + ::config).
+if(TARGET backstep_config)
+  add_test(NAME example_embed
+    COMMAND ${CMAKE_COMMAND}
+      -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example_embed
+      -DGENERATOR=${CMAKE_GENERATOR}
+      -DPROJECT_DIR=${PROJECT_SOURCE_DIR}/examples/embed -DEXECUTABLE=embed
+      "-DRUN_ARGS=<prefix>/${CMAKE_INSTALL_DATADIR}/backstep/config/scenarios/circular.yaml"
+      -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+  set_tests_properties(example_embed PROPERTIES LABELS "install;example" TIMEOUT 600)
+endif()

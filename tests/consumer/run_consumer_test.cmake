@@ -1,21 +1,37 @@
 # Install the built project into a fresh prefix, then configure, build and run
-# the consumer project against that prefix alone.
+# an outside project against that prefix alone.
+#   PROJECT_DIR  the outside project (default: tests/consumer)
+#   EXECUTABLE   what it builds and this script runs (default: consumer)
+#   RUN_ARGS     its arguments, a ;-list; "<prefix>" stands for the install prefix
+#   LAUNCHER     compiler launcher (ccache) for the outside build, if any
+if(NOT PROJECT_DIR)
+  set(PROJECT_DIR ${SOURCE_DIR}/tests/consumer)
+endif()
+if(NOT EXECUTABLE)
+  set(EXECUTABLE consumer)
+endif()
+set(prefix ${WORK_DIR}/prefix)
 file(REMOVE_RECURSE ${WORK_DIR})
-execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${WORK_DIR}/prefix
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${prefix}
                 RESULT_VARIABLE rc OUTPUT_QUIET)
 if(rc)
   message(FATAL_ERROR "install failed: ${rc}")
 endif()
-execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR}/build -G ${GENERATOR}
-                -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE rc)
+set(launcher)
+if(LAUNCHER)
+  set(launcher -DCMAKE_CXX_COMPILER_LAUNCHER=${LAUNCHER})
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${PROJECT_DIR} -B ${WORK_DIR}/build -G ${GENERATOR}
+                -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release ${launcher} RESULT_VARIABLE rc)
 if(rc)
-  message(FATAL_ERROR "consumer configure failed: ${rc}")
+  message(FATAL_ERROR "${EXECUTABLE} configure failed: ${rc}")
 endif()
 execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIABLE rc)
 if(rc)
-  message(FATAL_ERROR "consumer build failed: ${rc}")
+  message(FATAL_ERROR "${EXECUTABLE} build failed: ${rc}")
 endif()
-execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc)
+string(REPLACE "<prefix>" "${prefix}" args "${RUN_ARGS}")
+execute_process(COMMAND ${WORK_DIR}/build/${EXECUTABLE} ${args} RESULT_VARIABLE rc)
 if(rc)
-  message(FATAL_ERROR "consumer run failed: ${rc}")
+  message(FATAL_ERROR "${EXECUTABLE} run failed: ${rc}")
 endif()

@@ -1,0 +1,22 @@
+# The examples (README "Examples"), built and run by `make test`:
+#   examples/embed/       ctest example_embed: installs backstep into a prefix,
+#                         builds the example against it with find_package, runs it
+#   examples/python/      tests/python/test_examples.py runs both scripts
+#   examples/notebooks/   the same test executes paper.ipynb headless (nbclient)
+#
+# The notebook needs a kernel: nbclient, nbformat and ipykernel into .venv.
+
+EXAMPLES_PY_DEPS := nbclient nbformat ipykernel
+# (python.mk may be read after this file: its names are spelt out here.)
+VENV ?= .venv
+EXAMPLES_PY_STAMP := $(VENV)/.backstep-examples-deps
+
+.PHONY: examples-deps
+
+$(EXAMPLES_PY_STAMP): $(VENV)/.backstep-deps
+	$(PIP) install -q $(EXAMPLES_PY_DEPS)
+	@touch $@
+
+examples-deps: $(EXAMPLES_PY_STAMP)
+
+python-test: examples-deps
