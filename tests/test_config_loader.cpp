@@ -1,5 +1,5 @@
 // The scenario loader (src/backstep_io/config_loader.*) and the output
-// writers (output.*): every shipped file loads to the values MATH.md gives,
+// writers (output.*): every shipped file loads to the values docs/theory.md and config/README.md give,
 // every class of bad input gives one located message, overrides and
 // waypoints work, and the CSV/JSON round-trip.
 #include <cstring>
@@ -540,6 +540,10 @@ void expect_too_deep(const std::string& yaml, int min_line, const std::string& k
     EXPECT_GE(e.line, min_line) << what;
     EXPECT_EQ(e.key.rfind(key_prefix, 0), 0u) << what;
     EXPECT_EQ(what.rfind("t.yaml:" + std::to_string(e.line) + ": ", 0), 0u) << what;
+    // The key keeps the whole path; the message shows only its start.
+    EXPECT_GT(e.key.size(), 48u) << what;
+    EXPECT_NE(what.find("...: "), std::string::npos) << what;
+    EXPECT_EQ(what.find(e.key), std::string::npos) << what;
   }
 }
 

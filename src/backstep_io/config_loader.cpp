@@ -100,7 +100,9 @@ struct Expansion {
 };
 
 [[noreturn]] void fail_expansion(const Origin& at, const std::string& path, const std::string& what) {
-  fail(at, path, (path.empty() ? std::string() : path + ": ") + what +
+  // A path 64 levels deep is mostly "[0]": the message shows its start.
+  const std::string shown_path = path.size() > 48 ? path.substr(0, 48) + "..." : path;
+  fail(at, path, (path.empty() ? std::string() : shown_path + ": ") + what +
                      " (each YAML alias expands to a copy; a long waypoint list belongs in trajectory.csv)");
 }
 
