@@ -4,7 +4,7 @@ loop over control periods calling NumPy (make bench-numpy).
 
 Kanayama's law with the speed and acceleration limits, the wheel PD with the
 backward-Euler filtered derivative and curvature-keeping saturation, and the
-plant integrated by RK4 with 10 substeps per period on MATH.md's closed-form
+plant integrated by RK4 with 10 substeps per period on the closed-form
 reduced dynamics of the default robot:
 
     M_v v' = (tau_R + tau_L)/R + m_c d w^2

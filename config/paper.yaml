@@ -7,7 +7,7 @@
 # scenario file, written like the CLI's `--set KEY=VALUE` (keys: `backstep keys`).
 title: "Fixed vs adaptive back-stepping gains: the paper's Section VI, reproduced"
 
-scenarios:                      # the paper's four (MATH.md "Reference trajectories")
+scenarios:                      # the paper's four (docs/theory.md section 4)
   - scenarios/linear.yaml
   - scenarios/sinusoidal.yaml
   - scenarios/rectangular.yaml

@@ -1,4 +1,4 @@
-# The default robot of MATH.md: a 17 kg chassis about 0.5 m square on two
+# The default robot: a 17 kg chassis about 0.5 m square on two
 # 0.5 kg disc wheels with some width. Physically consistent: a rigid wheel has
 # wheel_spin_inertia <= 2 * wheel_diameter_inertia and <= wheel_mass * wheel_radius^2.
 # Keys and ranges: config/README.md (or `backstep keys`).

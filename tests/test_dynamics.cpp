@@ -25,7 +25,7 @@ RobotParams<S> random_robot(test::Rng& rng) {
   return p;
 }
 
-// MATH.md's closed form, only for checking the two derivations against.
+// The closed form of docs/theory.md 3.3, only for checking the two derivations against.
 template <class S>
 Vec2<S> closed_form(const RobotParams<S>& p, S b, const Vec2<S>& eta, const Vec2<S>& tau) {
   const S R = p.wheel_radius, L = p.half_track, Iw = p.wheel_spin_inertia;
@@ -59,7 +59,7 @@ TYPED_TEST(Dynamics, LagrangeEqualsNewtonEulerOnRandomStates) {
     worst_closed = std::max(worst_closed, rel_err(a_n, closed_form(p, f.viscous, eta, tau)));
   }
   std::printf("worst relative difference: Lagrange vs Newton-Euler %.3g, reduced vs Lagrange %.3g, "
-              "Newton-Euler vs MATH.md closed form %.3g\n", worst_ln, worst_lr, worst_closed);
+              "Newton-Euler vs the closed form %.3g\n", worst_ln, worst_lr, worst_closed);
   EXPECT_LT(worst_ln, test::roundoff<S>());
   EXPECT_LT(worst_lr, test::roundoff<S>());
   EXPECT_LT(worst_closed, test::roundoff<S>());

@@ -94,7 +94,7 @@ TEST(GainGradient, ArcSensitivityIsTheJacobianOfTheArcStep) {
       EXPECT_LT((fd - G.col(j)).norm(), 1e-9) << i << " " << j;
     }
   }
-  // To first order in T it is MATH.md's T [[1,0],[0,0],[0,1]].
+  // To first order in T it is T [[1,0],[0,0],[0,1]] (docs/theory.md 8.1).
   EXPECT_LT((arc_sensitivity(Vec2<double>(0.5, 0.3), 1e-4) - kinematic_sensitivity(1e-4)).norm(), 1e-7);
 }
 

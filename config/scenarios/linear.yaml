@@ -1,4 +1,4 @@
-# The paper's straight line (MATH.md "Reference trajectories"): from (0, 0)
+# The paper's straight line (docs/theory.md section 4): from (0, 0)
 # heading pi/4 at 0.5 m/s; the robot starts 1 m to the left of the start.
 # Keys, units and ranges: config/README.md (or `backstep keys`).
 name: linear

@@ -55,7 +55,7 @@ backstep::PlantState<S> g_state;
 S g_t_lap = S(0);  // time within the current lap: float time would lose resolution over hours
 
 backstep::AdaptiveParams<S> controller_params() noexcept {
-  backstep::AdaptiveParams<S> p;  // MATH.md defaults (the circular scenario)
+  backstep::AdaptiveParams<S> p;  // the library's defaults (the circular scenario)
   p.tuner.learning_rate = backstep::Vec3<S>(S(0), S(1000), S(100));  // adaptive-nn's rates
   return p;
 }

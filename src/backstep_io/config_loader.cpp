@@ -618,7 +618,7 @@ std::vector<Key> build_key_table() {
       fixed_list<2>("initial_velocity", {"m/s", "rad/s"}, kFinite, "robot start body velocity [v, omega]",
                 [](State& s) -> Vec2<double>& { return s.cfg.initial_velocity; }),
       custom("robot", "path or map", "", "", "the controller's nominal robot: a robot file (relative to this file; "
-             "it holds a top-level robot: map) or an inline map of robot.* keys", {}, "MATH.md default robot"),
+             "it holds a top-level robot: map) or an inline map of robot.* keys", {}, "the default robot"),
       // (robot.* and plant.robot.* keys are appended from robot_keys() below)
 
       number("simulation.control_period", "s", kPositive, "control period T",
@@ -804,12 +804,12 @@ std::vector<Key> build_key_table() {
       boolean("controller.wheel_pd.curvature_keeping", "scale both torques together when one saturates",
               [](State& s) -> bool& { return s.cfg.controller.backstepping.wheel_pd.curvature_keeping; }),
 
-      // The gain tuner (adaptive-exact, adaptive-nn): MATH.md "Adaptive gain tuning".
+      // The gain tuner (adaptive-exact, adaptive-nn): docs/theory.md section 7.
       fixed_list<3>("controller.adaptive.cost_weights", {"-", "-", "-"}, kNonNegative,
                     "[gamma_x, gamma_y, gamma_theta] of J = 1/2 e^T Gamma e",
                     [](State& s) -> Vec3<double>& { return s.cfg.controller.adaptive.cost_weights; }),
       choice("controller.adaptive.gradient", {"full", "paper"},
-             "full: with the dT_e/dtheta term (MATH.md); paper: the paper's eq. 27",
+             "full: with the dT_e/dtheta term (docs/theory.md 7.2); paper: the paper's eq. 27",
              [](State& s, const std::string& v) {
                s.cfg.controller.adaptive.gradient = v == "paper" ? GradientForm::paper : GradientForm::full;
              },
@@ -863,7 +863,7 @@ std::vector<Key> build_key_table() {
              "zeta_min: keep k_theta >= 2 zeta_min sqrt(k_y) (lateral mode damped); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.min_damping; }),
 
-      // The direct model of adaptive-nn (MATH.md "Two-layer sigmoid network").
+      // The direct model of adaptive-nn: docs/theory.md sections 8.2 and 9.
       number("controller.direct_model.learning_rate", "", kPositive, "online SGD step of the network",
              [](State& s) -> double& { return s.cfg.controller.direct_model.training.learning_rate; }),
       number("controller.direct_model.momentum", "", kNonNegative, "SGD momentum beta in [0, 1)",

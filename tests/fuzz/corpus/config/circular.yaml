@@ -1,4 +1,4 @@
-# The paper's circle (MATH.md "Reference trajectories"): centre (0, 0), radius
+# The paper's circle (docs/theory.md section 4): centre (0, 0), radius
 # 1.5 m, counter-clockwise from (0, -1.5) at 0.5 m/s; the robot starts at the centre.
 # Keys, units and ranges: config/README.md (or `backstep keys`).
 name: circular

@@ -1,4 +1,4 @@
-# The paper's rectangle (MATH.md "Reference trajectories"): corners
+# The paper's rectangle (docs/theory.md section 4): corners
 # (0,0) -> (4,0) -> (4,3) -> (0,3) -> (0,0) at 0.5 m/s, the heading jumping at
 # each corner; 14 m of perimeter take 28 s. The robot starts 1 m inside.
 # Keys, units and ranges: config/README.md (or `backstep keys`).

@@ -1,4 +1,4 @@
-# The paper's sinusoid (MATH.md "Reference trajectories"):
+# The paper's sinusoid (docs/theory.md section 4):
 # x_r = 0.5 t, y_r = sin(0.5 t); the robot starts at the origin facing +x.
 # Keys, units and ranges: config/README.md (or `backstep keys`).
 name: sinusoidal
