@@ -85,3 +85,8 @@ if(TARGET backstep_config)
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(example_embed PROPERTIES LABELS "install;example" TIMEOUT 600)
 endif()
+
+# Every public name of the C++ API has a doc comment (Doxygen, warnings as errors).
+add_test(NAME doc_comments_cpp
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_comments.sh ${CMAKE_CURRENT_BINARY_DIR}/doc_comments)
+set_tests_properties(doc_comments_cpp PROPERTIES LABELS docs TIMEOUT 120)

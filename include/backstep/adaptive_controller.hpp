@@ -30,14 +30,19 @@ namespace backstep {
 
 /// G from the equations of motion under perfect velocity tracking: the
 /// robot moves on the arc of the last command for one period, so G is that
-/// arc's exact Jacobian (MATH.md's T [[1,0],[0,0],[0,1]] to first order).
+/// arc's exact Jacobian (T [[1,0],[0,0],[0,1]] to first order; docs/theory.md 8.1).
 template <class Scalar>
 class KinematicSensitivity {
  public:
+  /// Forget the last command.
   void reset() noexcept { command_.setZero(); }
+  /// Nothing to evaluate: the sensitivity is known in closed form.
   Status evaluate(const PlantState<Scalar>&, Scalar) noexcept { return Status::ok; }
+  /// Nothing to learn.
   void learn() noexcept {}
+  /// G = T_e ∂q/∂v_c of the last command's arc over dt (arc_sensitivity).
   Mat32<Scalar> sensitivity(Scalar dt) const noexcept { return arc_sensitivity(command_, dt); }
+  /// Remember the command whose arc the next period's sensitivity is of.
   void record_command(const Vec2<Scalar>& command, const PlantState<Scalar>&, const HeadingRotation<Scalar>&) noexcept {
     command_ = command;
   }
@@ -46,11 +51,15 @@ class KinematicSensitivity {
   Vec2<Scalar> command_ = Vec2<Scalar>::Zero();
 };
 
+/// Everything an adaptive back-stepping controller is configured with.
 template <class Scalar>
 struct AdaptiveParams {
+  /// the inner loop and the initial gains
   BacksteppingParams<Scalar> backstepping;
+  /// how the gains adapt
   GainTunerParams<Scalar> tuner;
 
+  /// The first invalid parameter of either part, or no error.
   ParamError validate() const noexcept {
     ParamError e = backstepping.validate();
     if (!e.ok()) return e;
@@ -58,15 +67,19 @@ struct AdaptiveParams {
   }
 };
 
+/// Back-stepping whose gains descend the tracking cost each period (docs/theory.md section 7), the
+/// sensitivity G taken from Source (KinematicSensitivity: exact; DirectModel: learnt).
 template <class Scalar, class Source>
 class AdaptiveBacksteppingController final : public Controller<Scalar> {
  public:
+  /// Validates p (throws InvalidParameter); name is what name() returns ("adaptive-exact", "adaptive-nn").
   AdaptiveBacksteppingController(const AdaptiveParams<Scalar>& p, Source source, const char* name)
       : core_((throw_if_invalid(p.validate()), p.backstepping)),
         tuner_(p.tuner, p.backstepping.gains),
         source_(std::move(source)),
         name_(name) {}
 
+  /// Adapt the gains from the error this period measures, then run the back-stepping law with them.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     // Validate everything first: a fault must leave gains and weights alone.
@@ -115,9 +128,13 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
   }
 
   const char* name() const noexcept override { return name_; }
+  /// The gain tuner (its gains and last gradient).
   const GainTuner<Scalar>& tuner() const noexcept { return tuner_; }
+  /// The sensitivity source.
   const Source& source() const noexcept { return source_; }
+  /// The sensitivity source, writable (e.g. to load a direct model's weights).
   Source& source() noexcept { return source_; }
+  /// The inner back-stepping loop (its last kinematic and wheel outputs).
   const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
 
  private:
@@ -132,6 +149,7 @@ class AdaptiveBacksteppingController final : public Controller<Scalar> {
   bool has_previous_ = false;
 };
 
+/// adaptive-exact: the gain tuner with the exact arc sensitivity.
 template <class Scalar>
 using AdaptiveExactController = AdaptiveBacksteppingController<Scalar, KinematicSensitivity<Scalar>>;
 

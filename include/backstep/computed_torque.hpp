@@ -1,5 +1,5 @@
-// Floor 4: computed-torque back-stepping (MATH.md "NN computed-torque
-// controller", after Fierro & Lewis, J. Intell. Robot. Syst. 1997 and IEEE
+// Floor 4: computed-torque back-stepping (docs/theory.md section 10,
+// after Fierro & Lewis, J. Intell. Robot. Syst. 1997 and IEEE
 // Trans. Neural Netw. 9(4), 1998), model-based and neural.
 //
 // Both controllers run Kanayama's kinematic law (KanayamaController, with
@@ -71,6 +71,7 @@ struct ComputedTorqueLoop {
   /// Viscous wheel friction b_w the model assumes [N m s/rad]; 0 = none modelled.
   Scalar model_viscous_friction = Scalar(0);
 
+  /// The first gain out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_positive("controller.computed_torque.k4_v", k4[0])).ok()) return e;
@@ -78,6 +79,7 @@ struct ComputedTorqueLoop {
     return check_nonnegative("controller.computed_torque.model_viscous_friction", model_viscous_friction);
   }
 
+  /// The same loop in another scalar type.
   template <class To>
   ComputedTorqueLoop<To> cast() const {
     return {k4.template cast<To>(), To(model_viscous_friction)};
@@ -87,9 +89,12 @@ struct ComputedTorqueLoop {
 /// Everything "computed-torque" is configured with.
 template <class Scalar>
 struct ComputedTorqueParams {
+  /// Kanayama's gains
   KanayamaGains<Scalar> gains;
+  /// speed and acceleration limits of the command
   VelocityLimits<Scalar> limits;
   RobotParams<Scalar> model;  ///< the nominal robot the torque is computed for
+  /// the torque loop
   ComputedTorqueLoop<Scalar> loop;
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m] (the PD loop's limit)
   bool curvature_keeping = true;   ///< scale both torques together when one saturates
@@ -101,6 +106,7 @@ struct ComputedTorqueParams {
     return {b.gains, b.limits, model, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical};
   }
 
+  /// The first invalid parameter of any part, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
@@ -175,7 +181,9 @@ class ComputedTorqueController final : public Controller<Scalar> {
   }
   const char* name() const noexcept override { return "computed-torque"; }
 
+  /// The parameters it was built with.
   const ComputedTorqueParams<Scalar>& params() const noexcept { return p_; }
+  /// The kinematic law's output of the last step (error, command).
   const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
   /// τ of the last successful step before saturation [N m].
   const Vec2<Scalar>& unsaturated_torque() const noexcept { return unsaturated_; }
@@ -209,6 +217,7 @@ struct FierroLewisTuning {
   Scalar w_max = Scalar(50);  ///< projection bound ‖Ŵ‖_F [N m] (a run reaches ≈ 3)
   Scalar v_max = Scalar(20);  ///< projection bound ‖V̂‖_F [-] (starts ≈ 1.9)
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_nonnegative("controller.nn_computed_torque.learning_rate_w", f)).ok()) return e;
@@ -225,13 +234,21 @@ struct FierroLewisTuning {
 template <class Scalar, int In, int Hidden, int Out>
 class FierroLewisNet {
  public:
+  /// The network whose layout the weights share.
   using Net = SigmoidNet<Scalar, In, Hidden, Out, OutputKind::linear>;
+  /// x, the network's input.
   using Input = typename Net::Input;
+  /// f̂, the network's output.
   using Output = typename Net::Output;
+  /// A vector of one value per hidden unit.
   using HiddenVector = typename Net::HiddenVector;
+  /// V̂, hidden-layer weights (column 0 the biases).
   using WeightsV = typename Net::WeightsV;
+  /// Ŵ, output-layer weights (column 0 the biases).
   using WeightsW = typename Net::WeightsW;
+  /// x̄ = [1, x], the input with its bias entry.
   using InputBar = Eigen::Matrix<Scalar, In + 1, 1>;
+  /// [1, σ], the hidden activations with their bias entry.
   using HiddenBar = Eigen::Matrix<Scalar, Hidden + 1, 1>;
 
   /// W = 0, V uniform in ±init_scale from `seed` (SigmoidNet::initialize;
@@ -318,13 +335,22 @@ class FierroLewisNet {
   /// ‖Ẑ‖_F = √(‖Ŵ‖²_F + ‖V̂‖²_F). Real-time safe.
   Scalar weight_norm() const noexcept { return std::sqrt(W_.squaredNorm() + V_.squaredNorm()); }
 
+  /// V̂, the hidden-layer weights.
   const WeightsV& V() const noexcept { return V_; }
+  /// Ŵ, the output-layer weights.
   const WeightsW& W() const noexcept { return W_; }
+  /// f̂ of the last forward().
   const Output& output() const noexcept { return y_; }
+  /// x̄ of the last forward().
   const InputBar& input_bar() const noexcept { return xbar_; }
+  /// [1, σ] of the last forward().
   const HiddenBar& hidden_bar() const noexcept { return zbar_; }
+  /// V̂ᵀ x̄ of the last forward().
   const HiddenVector& pre_activation() const noexcept { return b_; }
+  /// σ' of the last forward().
   const HiddenVector& hidden_derivative() const noexcept { return dsig_; }
+  /// True when the activations above belong to the current weights (a forward() since the last tune or
+  /// reset).
   bool has_forward() const noexcept { return valid_; }
   /// True if the last successful tune hit a projection bound.
   bool last_tune_projected() const noexcept { return projected_; }
@@ -359,10 +385,12 @@ struct NnComputedTorqueLoop {
   /// the same proportional stiffness (the 100 Hz loop is near dead-beat for
   /// the turning mode at 5, K_w T / M_w,min ≈ 0.95, so do not go far above).
   Vec2<Scalar> k4 = Vec2<Scalar>::Constant(Scalar(5));
+  /// F, G, κ and the projection bounds of the tuning law
   FierroLewisTuning<Scalar> tuning;
   /// K_z [N m s/rad] and Z_M [-] of the robust term γ = −K_z (‖Ẑ‖_F + Z_M) e_w:
   /// extra damping K_z (‖Ẑ‖_F + Z_M) ≤ 0.02 · (54 + 10) ≈ 1.3 N m s/rad at the bounds.
   Scalar k_z = Scalar(0.02);
+  /// Z_M, the bound on ‖Z‖_F the robust term assumes [-]
   Scalar z_m = Scalar(10);
   // Input normalisation (inputs beyond ±1 only push the sigmoids further).
   Scalar speed_scale = Scalar(1.5);  ///< v_s [m/s]   (the default |v_c| limit)
@@ -376,6 +404,7 @@ struct NnComputedTorqueLoop {
   /// (Measured on circular_mismatch: on, IAE 1.60 instead of 1.61 m s.)
   bool learn_when_saturated = false;
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_positive("controller.nn_computed_torque.k4[0]", k4[0])).ok()) return e;
@@ -390,6 +419,7 @@ struct NnComputedTorqueLoop {
     return check_nonnegative("controller.nn_computed_torque.init_scale", init_scale);
   }
 
+  /// The same loop in another scalar type.
   template <class To>
   NnComputedTorqueLoop<To> cast() const {
     NnComputedTorqueLoop<To> c;
@@ -411,11 +441,15 @@ struct NnComputedTorqueLoop {
 /// Everything "nn-computed-torque" is configured with.
 template <class Scalar>
 struct NnComputedTorqueParams {
+  /// Kanayama's gains
   KanayamaGains<Scalar> gains;
+  /// speed and acceleration limits of the command
   VelocityLimits<Scalar> limits;
   WheelGeometry<Scalar> geometry;  ///< R, L: the only model knowledge
+  /// the network's torque loop
   NnComputedTorqueLoop<Scalar> loop;
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m] (the PD loop's limit)
+  /// scale both torques together when one saturates
   bool curvature_keeping = true;
   PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (needs the robot's masses)
 
@@ -424,6 +458,7 @@ struct NnComputedTorqueParams {
     return {b.gains, b.limits, b.geometry, loop, b.wheel_pd.torque_max, b.wheel_pd.curvature_keeping, b.physical};
   }
 
+  /// The first invalid parameter of any part, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
@@ -439,9 +474,12 @@ struct NnComputedTorqueParams {
 template <class Scalar, int Hidden = 10>
 class NnComputedTorqueController final : public Controller<Scalar> {
  public:
+  /// Network inputs: [v/v_s, ω/ω_s, v_c/v_s, ω_c/ω_s, v̇_c/a_s, ω̇_c/α_s].
   static constexpr int kInputs = 6;
+  /// The network learning the inverse dynamics.
   using Net = FierroLewisNet<Scalar, kInputs, Hidden, 2>;
 
+  /// Validates p (throws InvalidParameter) and draws V̂ from p.loop.seed; Ŵ starts at zero.
   explicit NnComputedTorqueController(const NnComputedTorqueParams<Scalar>& p = {})
       : p_((throw_if_invalid(p.validate()), p)),
         kinematic_(p.limits),
@@ -499,8 +537,11 @@ class NnComputedTorqueController final : public Controller<Scalar> {
   }
   const char* name() const noexcept override { return "nn-computed-torque"; }
 
+  /// The parameters it was built with.
   const NnComputedTorqueParams<Scalar>& params() const noexcept { return p_; }
+  /// The kinematic law's output of the last step (error, command).
   const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
+  /// The network and its weights.
   const Net& net() const noexcept { return net_; }
   /// Replace the current and the reset weights (e.g. a saved run's). Not real-time safe.
   void set_weights(const typename Net::WeightsV& V, const typename Net::WeightsW& W) {

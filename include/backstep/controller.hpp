@@ -35,6 +35,8 @@ template <class Scalar>
 class Controller {
  public:
   virtual ~Controller() = default;
+  /// One control period: torques for the reference ref and the measured state over the next dt; a fault
+  /// outputs zero torque.
   virtual Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
                       ControlOutput<Scalar>& out) noexcept = 0;
   /// Back to the configured initial condition, starting from `measured`.
@@ -46,12 +48,16 @@ class Controller {
 /// Everything the back-stepping baseline is configured with.
 template <class Scalar>
 struct BacksteppingParams {
+  /// Kanayama's gains
   KanayamaGains<Scalar> gains;
+  /// speed and acceleration limits of the command
   VelocityLimits<Scalar> limits;
+  /// the wheel-velocity loop
   WheelPdParams<Scalar> wheel_pd;
   WheelGeometry<Scalar> geometry;  ///< the controller's nominal R and L (for inverse kinematics)
   PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (controller.limits.physical)
 
+  /// The first invalid parameter of any part, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
@@ -68,9 +74,11 @@ struct BacksteppingParams {
 template <class Scalar>
 class BacksteppingCore {
  public:
+  /// Validates p (throws InvalidParameter).
   explicit BacksteppingCore(const BacksteppingParams<Scalar>& p)
       : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd), physical_(p.physical) {}
 
+  /// Start from the measured state: the last command becomes its velocity, the PD loop forgets its history.
   void reset(const PlantState<Scalar>& measured) noexcept {
     kinematic_.reset(measured.template tail<2>());
     pd_.reset();
@@ -113,8 +121,11 @@ class BacksteppingCore {
     return s | sp;
   }
 
+  /// The parameters it was built with.
   const BacksteppingParams<Scalar>& params() const noexcept { return p_; }
+  /// The kinematic law's output of the last step (error, command).
   const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
+  /// The wheel loop's output of the last step (torque, wheel-speed error).
   const WheelPdOutput<Scalar>& wheel_output() const noexcept { return pd_out_; }
 
  private:
@@ -132,14 +143,17 @@ class BacksteppingCore {
 template <class Scalar>
 class FixedGainController final : public Controller<Scalar> {
  public:
+  /// Validates p (throws InvalidParameter).
   explicit FixedGainController(const BacksteppingParams<Scalar>& p = {}) : core_(p) {}
 
+  /// The back-stepping law with the fixed gains.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     return core_.step(ref, measured, core_.params().gains, dt, out);
   }
   void reset(const PlantState<Scalar>& measured) noexcept override { core_.reset(measured); }
   const char* name() const noexcept override { return "fixed"; }
+  /// The back-stepping loop (its last outputs).
   const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
 
  private:

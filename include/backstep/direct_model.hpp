@@ -1,5 +1,5 @@
 // Floor 3: the direct model, a SigmoidNet that learns the robot online
-// (paper section V, MATH.md "Two-layer sigmoid network") and provides the
+// (paper section V; docs/theory.md sections 8.2 and 9) and provides the
 // sensitivity G = T_e ∂q/∂v_c for the gain tuner from its analytic Jacobian.
 //
 // What it learns: the pose increment over one control period in the robot
@@ -20,6 +20,7 @@
 
 namespace backstep {
 
+/// What the direct model learns with and how its outputs are scaled (the `controller.direct_model.*` keys).
 template <class Scalar>
 struct DirectModelParams {
   std::uint64_t seed = 1;          ///< weight initialisation
@@ -32,6 +33,7 @@ struct DirectModelParams {
   /// gains (a random network's Jacobian would steer them anywhere).
   int warmup_periods = 100;
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e = training.validate();
     if (!e.ok()) return {"controller.direct_model.learning_rate", e.value, e.expected};
@@ -48,8 +50,10 @@ struct DirectModelParams {
 template <class Scalar, int Hidden = 10>
 class DirectModel {
  public:
+  /// The network: input [v_c/v_s, ω_c/ω_s, v/v_s, ω/ω_s], output the normalised increment.
   using Net = SigmoidNet<Scalar, 4, Hidden, 3, OutputKind::linear>;
 
+  /// Validates p (throws InvalidParameter) and draws the initial weights from p.seed.
   explicit DirectModel(const DirectModelParams<Scalar>& p = {})
       : p_((throw_if_invalid(p.validate()), p)), net_(p.training) {
     initial_ = net_;
@@ -158,15 +162,20 @@ class DirectModel {
     return d.cwiseQuotient(output_scale(dt));
   }
 
+  /// The scales of the normalised increment over dt: [v_s dt, v_s ω_s dt²/2, ω_s dt].
   Vec3<Scalar> output_scale(Scalar dt) const noexcept {
     return Vec3<Scalar>(p_.speed_scale * dt, p_.speed_scale * p_.turn_scale * dt * dt / Scalar(2), p_.turn_scale * dt);
   }
 
   /// ‖ỹ − target‖ of the last observed period (normalised units).
   Scalar last_prediction_error() const noexcept { return last_error_; }
+  /// Periods trained online so far.
   int trained_periods() const noexcept { return trained_; }
+  /// The network (for inspection, or to save its weights).
   const Net& net() const noexcept { return net_; }
+  /// The network, writable (to load pre-trained weights).
   Net& net() noexcept { return net_; }
+  /// The parameters it was built with.
   const DirectModelParams<Scalar>& params() const noexcept { return p_; }
 
  private:

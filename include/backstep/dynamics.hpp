@@ -1,4 +1,4 @@
-// Floor 2: the robot's dynamics (MATH.md "Dynamics").
+// Floor 2: the robot's dynamics (docs/theory.md section 3).
 //
 // Three independent routes to the body acceleration [v̇, ω̇]:
 //  - `lagrange::acceleration`: the general constrained form
@@ -20,7 +20,7 @@
 
 namespace backstep {
 
-/// Physical parameters of the robot (MATH.md defaults). Validated, never
+/// Physical parameters of the robot (the library's default robot, config/robot.yaml). Validated, never
 /// changed by a step.
 template <class Scalar>
 struct RobotParams {
@@ -38,6 +38,7 @@ struct RobotParams {
   Scalar caster_offset = Scalar(0.25);       ///< c [m] caster contact ahead (+) or behind (−) the axle midpoint
   Scalar friction_coefficient = Scalar(0.8); ///< μ [-] wheel–floor (Coulomb) friction coefficient
 
+  /// R and L, the part of the robot the kinematics needs.
   WheelGeometry<Scalar> geometry() const noexcept { return {wheel_radius, half_track}; }
 
   /// m = m_c + 2 m_w
@@ -85,13 +86,17 @@ template <class Scalar>
 struct WheelFriction {
   Scalar viscous = Scalar(0);  ///< b_w [N m s/rad]
 
+  /// An error unless the viscous coefficient is finite and >= 0.
   ParamError validate() const noexcept { return check_nonnegative("plant.friction.viscous", viscous); }
 };
 
 namespace lagrange {
 
+/// A 5×5 matrix of Scalar (generalised coordinates x, y, θ, φ_R, φ_L).
 template <class Scalar> using Mat5 = Eigen::Matrix<Scalar, 5, 5>;
+/// A 5×2 matrix of Scalar (the null-space basis S(q)).
 template <class Scalar> using Mat52 = Eigen::Matrix<Scalar, 5, 2>;
+/// A 3×5 matrix of Scalar (the constraint matrix A(q)).
 template <class Scalar> using Mat35 = Eigen::Matrix<Scalar, 3, 5>;
 
 /// Every matrix of M(q) q̈ + V(q,q̇) q̇ = B τ − F(q̇) + Aᵀ(q) λ and of the
@@ -249,6 +254,7 @@ Solution<Scalar> solve(const RobotParams<Scalar>& p, const WheelFriction<Scalar>
   return s;
 }
 
+/// The body acceleration [v̇, ω̇] of Newton–Euler for body velocity eta and the wheel torques.
 template <class Scalar>
 Vec2<Scalar> acceleration(const RobotParams<Scalar>& p, const WheelFriction<Scalar>& f, const Vec2<Scalar>& eta,
                           const Vec2<Scalar>& wheel_torque) noexcept {
@@ -263,6 +269,7 @@ Vec2<Scalar> acceleration(const RobotParams<Scalar>& p, const WheelFriction<Scal
 template <class Scalar>
 class ReducedDynamics {
  public:
+  /// Precomputes M̄⁻¹, N, B̄ and F̄ for the robot and its friction (validated: throws InvalidParameter).
   explicit ReducedDynamics(const RobotParams<Scalar>& params = {}, const WheelFriction<Scalar>& friction = {})
       : params_(params), friction_(friction) {
     throw_if_invalid(params.validate());
@@ -298,15 +305,19 @@ class ReducedDynamics {
     return input - (eta[1] * N_acc_ + F_acc_) * eta;
   }
 
+  /// The robot it was built for.
   const RobotParams<Scalar>& params() const noexcept { return params_; }
+  /// The wheel friction it was built with.
   const WheelFriction<Scalar>& friction() const noexcept { return friction_; }
   /// M̄ = S̄ᵀ M S̄ (diagonal: M_v, M_ω) and its inverse.
   Mat2<Scalar> mass_matrix() const noexcept { return M_bar_inv_.inverse(); }
+  /// M̄⁻¹, precomputed.
   const Mat2<Scalar>& mass_matrix_inverse() const noexcept { return M_bar_inv_; }
   /// The velocity term is ω N η.
   const Mat2<Scalar>& coriolis_factor() const noexcept { return N_; }
   /// B̄ = S̄ᵀ B maps wheel torques to generalised body forces.
   const Mat2<Scalar>& input_matrix() const noexcept { return B_bar_; }
+  /// F̄, the viscous wheel friction in body coordinates.
   const Mat2<Scalar>& friction_matrix() const noexcept { return F_bar_; }
 
  private:

@@ -1,5 +1,5 @@
 // Floor 3: online gradient-descent tuning of Kanayama's gains (paper eqs.
-// 18–36 as corrected in MATH.md "Adaptive gain tuning").
+// 18–36 as corrected in docs/theory.md section 7).
 //
 // Cost J = ½ e_pᵀ Γ e_p, gains α = [K_x, K_y, K_θ]. The error measured at
 // step k responds to the gains through the command of step k−1:
@@ -27,11 +27,13 @@
 
 namespace backstep {
 
+/// Which gradient of the cost the tuner descends.
 enum class GradientForm : std::uint8_t {
   paper,  ///< −e_pᵀ Γ T_e Jac_v ∂v_c/∂α (paper eq. 27, with Γ placed correctly)
-  full,   ///< plus the ∂T_e/∂θ term (MATH.md); the default
+  full,   ///< plus the ∂T_e/∂θ term (docs/theory.md 7.2); the default
 };
 
+/// How the gain tuner adapts (the `controller.adaptive.*` keys).
 template <class Scalar>
 struct GainTunerParams {
   Vec3<Scalar> cost_weights = Vec3<Scalar>(Scalar(1), Scalar(50), Scalar(1));  ///< γx, γy, γθ
@@ -41,7 +43,9 @@ struct GainTunerParams {
   /// Which gains adapt: K_x is frozen by default, as in the paper (it only grows).
   Eigen::Matrix<bool, 3, 1> adapt = Eigen::Matrix<bool, 3, 1>(false, true, true);
   Vec3<Scalar> k_min = Vec3<Scalar>(Scalar(0.1), Scalar(1), Scalar(0.5));   ///< > 0
+  /// upper bounds of the projection
   Vec3<Scalar> k_max = Vec3<Scalar>(Scalar(10), Scalar(400), Scalar(80));
+  /// the paper's gradient or the full one (the default)
   GradientForm gradient = GradientForm::full;
   /// g₀: gradients much larger than this are scaled towards a step of η g₀;
   /// keeps a learning rate that suits small errors from exploding on the
@@ -59,6 +63,7 @@ struct GainTunerParams {
   /// measurement noise; 0 = off (a component that is 0 does not count).
   Vec2<Scalar> dead_zone = Vec2<Scalar>::Zero();
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     const char* gk[3] = {"controller.adaptive.cost_weights[0]", "controller.adaptive.cost_weights[1]",
@@ -85,7 +90,7 @@ struct GainTunerParams {
   }
 };
 
-/// G for perfect velocity tracking over one period T (MATH.md): the robot
+/// G for perfect velocity tracking over one period T (docs/theory.md 8.1): the robot
 /// moves at [v_c, ω_c] for T, so T_e ∂q/∂v_c = T [[1,0],[0,0],[0,1]] in the
 /// frame of the heading at the start of the period.
 template <class Scalar>
@@ -107,6 +112,7 @@ Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, const HeadingRotation<S
   return out;
 }
 
+/// The same for a heading change given as an angle [rad].
 template <class Scalar>
 Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, Scalar heading_change) noexcept {
   return rotate_sensitivity(G, HeadingRotation<Scalar>::of(heading_change));
@@ -136,9 +142,12 @@ Vec3<Scalar> cost_gradient(const Vec3<Scalar>& e, const Mat32<Scalar>& G, const 
   return (weighted * de_dvc * dvc_dalpha).transpose();
 }
 
+/// Online gradient descent on Kanayama's gains, with projection, normalisation and the damping floor
+/// (docs/theory.md 7.3).
 template <class Scalar>
 class GainTuner {
  public:
+  /// Validates params and that the initial gains lie within [k_min, k_max] (throws InvalidParameter).
   explicit GainTuner(const GainTunerParams<Scalar>& params = {},
                      const KanayamaGains<Scalar>& initial = KanayamaGains<Scalar>{})
       : p_((throw_if_invalid(params.validate()), params)) {
@@ -150,6 +159,7 @@ class GainTuner {
     reset(initial);
   }
 
+  /// Back to the initial gains, the gradient zero.
   void reset(const KanayamaGains<Scalar>& initial) noexcept {
     nominal_ = initial.vector();
     gains_ = nominal_;
@@ -182,18 +192,24 @@ class GainTuner {
 
   /// What step() changes, to undo a step whose period then faulted.
   struct State {
-    Vec3<Scalar> gains, gradient;
+    Vec3<Scalar> gains;     ///< [K_x, K_y, K_θ]
+    Vec3<Scalar> gradient;  ///< ∂J/∂α of the last step
   };
+  /// The gains and the last gradient, to restore after a faulted period.
   State state() const noexcept { return {gains_, gradient_}; }
+  /// Undo the steps since state() returned s.
   void restore(const State& s) noexcept {
     gains_ = s.gains;
     gradient_ = s.gradient;
   }
 
+  /// The current gains.
   KanayamaGains<Scalar> gains() const noexcept { return KanayamaGains<Scalar>::from_vector(gains_); }
+  /// The current gains as [K_x, K_y, K_θ].
   const Vec3<Scalar>& gain_vector() const noexcept { return gains_; }
   /// ∂J/∂α of the last valid step (before normalisation).
   const Vec3<Scalar>& last_gradient() const noexcept { return gradient_; }
+  /// The parameters it was built with.
   const GainTunerParams<Scalar>& params() const noexcept { return p_; }
 
  private:

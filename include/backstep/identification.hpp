@@ -24,6 +24,8 @@
 
 namespace backstep {
 
+/// The identification run before adaptive-nn starts: random piecewise-constant
+/// commands, then offline SGD (the keys controller.direct_model.pretrain.*).
 template <class Scalar>
 struct ExcitationParams {
   Scalar duration = Scalar(120);        ///< [s] of excitation
@@ -31,10 +33,12 @@ struct ExcitationParams {
   Scalar turn_amplitude = Scalar(0.8);  ///< a_ω, fraction of the model's turn scale
   Scalar hold_min = Scalar(0.05);       ///< [s]
   Scalar hold_max = Scalar(0.6);        ///< [s]
+  /// of the random commands and the shuffle
   std::uint64_t seed = 7;
   int epochs = 30;                       ///< passes of SGD over the shuffled data
   Scalar learning_rate = Scalar(0.02);   ///< offline SGD step
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_positive("controller.direct_model.pretrain.duration", duration)).ok()) return e;
@@ -49,17 +53,22 @@ struct ExcitationParams {
   }
 };
 
+/// What an identification run did.
 struct IdentificationReport {
+  /// samples collected (one per control period)
   long samples = 0;
   double mse_initial = 0;  ///< mean ‖ỹ − target‖² over the data before training (normalised units)
   double mse_final = 0;    ///< the same after training
+  /// passes of SGD made
   int epochs = 0;
 };
 
 /// One identification sample: network input and normalised target.
 template <class Scalar>
 struct IdentificationSample {
+  /// [v_c/v_s, ω_c/ω_s, v/v_s, ω/ω_s], the network's input
   Eigen::Matrix<Scalar, 4, 1> input;
+  /// ỹ, the one-period increment in the robot frame, normalised
   Eigen::Matrix<Scalar, 3, 1> target;
 };
 

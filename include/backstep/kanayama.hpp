@@ -12,13 +12,16 @@
 
 namespace backstep {
 
+/// Kanayama's gains α = [K_x, K_y, K_θ].
 template <class Scalar>
 struct KanayamaGains {
   Scalar k_x = Scalar(1);       ///< [1/s]
   Scalar k_y = Scalar(55);      ///< [1/m²]
   Scalar k_theta = Scalar(15);  ///< [1/m]
 
+  /// The gains as [K_x, K_y, K_θ].
   Vec3<Scalar> vector() const noexcept { return Vec3<Scalar>(k_x, k_y, k_theta); }
+  /// The gains from [K_x, K_y, K_θ].
   static KanayamaGains from_vector(const Vec3<Scalar>& k) noexcept { return {k[0], k[1], k[2]}; }
 
   /// Lyapunov stability needs every gain positive.
@@ -38,6 +41,7 @@ struct VelocityLimits {
   Scalar accel_max = Scalar(5);      ///< |v̇_c| [m/s²]
   Scalar alpha_max = Scalar(30);     ///< |ω̇_c| [rad/s²]
 
+  /// The first limit that is not finite and > 0, or no error.
   ParamError validate() const noexcept {
     const auto pos_or_inf = [](const char* key, Scalar v) -> ParamError {
       return (v > Scalar(0) && !std::isnan(v)) ? ParamError{} : ParamError{key, double(v), "> 0 (or .inf for no limit)"};
@@ -64,6 +68,7 @@ Vec2<Scalar> kanayama_law(const Vec3<Scalar>& e, Scalar v_r, Scalar omega_r, con
   return Vec2<Scalar>(v_r * c + k.k_x * e[0], omega_r + v_r * (k.k_y * e[1] + k.k_theta * s));
 }
 
+/// What one step of the kinematic law computed.
 template <class Scalar>
 struct KanayamaOutput {
   Vec3<Scalar> error = Vec3<Scalar>::Zero();        ///< e_p = [e_x, e_y, e_θ]
@@ -77,6 +82,7 @@ struct KanayamaOutput {
 template <class Scalar>
 class KanayamaController {
  public:
+  /// Validates limits (throws InvalidParameter).
   explicit KanayamaController(const VelocityLimits<Scalar>& limits = {}) : limits_(limits) {
     throw_if_invalid(limits.validate());
   }
@@ -140,7 +146,9 @@ class KanayamaController {
     return status;
   }
 
+  /// The limits it was built with.
   const VelocityLimits<Scalar>& limits() const noexcept { return limits_; }
+  /// The last command [v_c, ω_c], from which the acceleration limit works.
   const Vec2<Scalar>& last_command() const noexcept { return last_; }
 
  private:

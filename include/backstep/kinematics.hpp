@@ -1,4 +1,4 @@
-// Floor 2: differential-drive kinematics (MATH.md "Kinematics", paper eqs. 1–10).
+// Floor 2: differential-drive kinematics (docs/theory.md section 2, paper eqs. 1–10).
 //
 // Pose q = [x, y, θ] of the axle midpoint A, body velocity ν = [v, ω],
 // wheel speeds [φ̇_R, φ̇_L] in rad/s. All functions are real-time safe.
@@ -14,6 +14,7 @@ struct WheelGeometry {
   Scalar wheel_radius = Scalar(0.095);  ///< R [m]
   Scalar half_track = Scalar(0.24);     ///< L [m], wheel-to-centre distance
 
+  /// The first of R, L that is not finite and > 0, or no error.
   ParamError validate() const noexcept {
     ParamError e = check_positive("robot.wheel_radius", wheel_radius);
     if (!e.ok()) return e;
@@ -38,7 +39,7 @@ Vec2<Scalar> body_to_wheel(const WheelGeometry<Scalar>& g, const Vec2<Scalar>& b
 }
 
 /// S(θ): q̇ = S(θ) ν for point A. (Paper eq. 38 prints a second column that
-/// belongs to a point ahead of the axle; MATH.md corrects it.)
+/// belongs to a point ahead of the axle; docs/theory.md section 13 corrects it.)
 template <class Scalar>
 Mat32<Scalar> velocity_map(Scalar theta) noexcept {
   Mat32<Scalar> S;
@@ -115,8 +116,10 @@ Mat32<Scalar> arc_sensitivity(const Vec2<Scalar>& body_velocity, Scalar dt) noex
 /// about as much as the rest of a control step's kinematics together.
 template <class Scalar>
 struct HeadingRotation {
-  Scalar c = Scalar(1), s = Scalar(0);
+  Scalar c = Scalar(1);  ///< cos θ
+  Scalar s = Scalar(0);  ///< sin θ
 
+  /// The rotation of heading theta (one std::cos and one std::sin).
   static HeadingRotation of(Scalar theta) noexcept { return {std::cos(theta), std::sin(theta)}; }
   /// cos and sin of (this heading − `from`'s), by angle subtraction.
   HeadingRotation minus(const HeadingRotation& from) const noexcept {

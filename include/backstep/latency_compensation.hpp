@@ -27,12 +27,15 @@ class CommandHistory {
  public:
   static_assert(Capacity > 0, "CommandHistory needs room for one command");
 
+  /// Forget every command.
   void clear() noexcept { size_ = 0, next_ = 0; }
+  /// Record the command held over the period of length dt that starts now (the oldest is dropped when full).
   void push(const Vec2<Scalar>& command, Scalar dt) noexcept {
     entries_[std::size_t(next_)] = {command, dt};
     next_ = (next_ + 1) % Capacity;
     if (size_ < Capacity) ++size_;
   }
+  /// Commands held (at most Capacity).
   int size() const noexcept { return size_; }
 
   /// `pose` moved forward over the commands of the last `horizon` seconds
@@ -73,6 +76,7 @@ template <class Scalar>
 struct LatencyCompensation {
   Scalar delay = Scalar(0);  ///< [s]; 0 = off
 
+  /// An error unless the delay is finite and >= 0.
   ParamError validate() const noexcept { return check_nonnegative("controller.latency_compensation.delay", delay); }
 };
 
@@ -87,6 +91,7 @@ class LatencyCompensatedController final : public Controller<Scalar> {
   LatencyCompensatedController(std::unique_ptr<Controller<Scalar>> inner, const LatencyCompensation<Scalar>& p)
       : inner_((throw_if_invalid(p.validate()), std::move(inner))), p_(p) {}
 
+  /// The inner controller's step on the measured pose predicted over the delay; records the command.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     PlantState<Scalar> predicted = measured;
@@ -107,8 +112,11 @@ class LatencyCompensatedController final : public Controller<Scalar> {
   }
   const char* name() const noexcept override { return inner_->name(); }
 
+  /// The wrapped controller.
   const Controller<Scalar>& inner() const noexcept { return *inner_; }
+  /// The wrapped controller, writable.
   Controller<Scalar>& inner() noexcept { return *inner_; }
+  /// The delay it compensates.
   const LatencyCompensation<Scalar>& params() const noexcept { return p_; }
 
  private:

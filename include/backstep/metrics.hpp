@@ -1,4 +1,4 @@
-// Floor 1: the comparison's metrics (MATH.md "Metrics", paper section VI),
+// Floor 1: the comparison's metrics (docs/theory.md section 12, paper section VI),
 // accumulated one control period at a time so that they need no log and no
 // allocation (a firmware loop can keep them too).
 //
@@ -16,10 +16,14 @@ namespace backstep {
 template <class Scalar>
 struct MetricsSample {
   Scalar t;            ///< [s]
-  Scalar e_x, e_y, e_theta;
-  Scalar v, omega;     ///< measured body velocity
+  Scalar e_x;          ///< tracking error along the robot's heading [m]
+  Scalar e_y;          ///< tracking error across it [m]
+  Scalar e_theta;      ///< heading error [rad]
+  Scalar v;            ///< measured forward speed [m/s]
+  Scalar omega;        ///< measured yaw rate [rad/s]
   Scalar omega_c;      ///< commanded ω
-  Scalar tau_r, tau_l; ///< applied wheel torques [N m]
+  Scalar tau_r;        ///< applied right-wheel torque [N m]
+  Scalar tau_l;        ///< applied left-wheel torque [N m]
   bool saturated;      ///< a torque was at its limit this period
 };
 
@@ -44,7 +48,7 @@ struct Metrics {
   double effort = 0;                ///< ∫ (τ_R² + τ_L²) dt [N² m² s]
   double torque_max = 0;            ///< max |τ| [N m]
   double saturated_fraction = 0;    ///< of periods with a saturated wheel
-  long samples = 0;
+  long samples = 0;                 ///< control periods accumulated
 };
 
 /// Streaming accumulator. `steady_start` is the time from which the
@@ -52,6 +56,7 @@ struct Metrics {
 template <class Scalar>
 class MetricsAccumulator {
  public:
+  /// For a run of the given duration [s] sampled every period [s]; reach_threshold [m] as Metrics'.
   MetricsAccumulator(double period, double duration, double reach_threshold = 0.05)
       : T_(period), steady_start_(0.8 * duration) {
     m_.reach_threshold = reach_threshold;

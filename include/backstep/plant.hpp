@@ -36,6 +36,7 @@ struct TorqueDisturbance {
   Scalar step_duration = Scalar(0);               ///< [s]; 0 = no step
   Vec2<Scalar> step_torque = Vec2<Scalar>::Zero();  ///< τ_s [N m], per wheel
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     for (int i = 0; i < 2; ++i) {
@@ -65,7 +66,9 @@ struct TorqueDisturbance {
   bool active() const noexcept {
     return (bias.array() != 0).any() || (amplitude.array() != 0).any() || noisy() || stepped();
   }
+  /// True when the per-period noise is on.
   bool noisy() const noexcept { return (noise.array() != 0).any(); }
+  /// True when a torque step is set.
   bool stepped() const noexcept { return step_duration > Scalar(0) && (step_torque.array() != 0).any(); }
 
   /// The noise held over control period k [N m]. Real-time safe.
@@ -92,16 +95,19 @@ struct TorqueDisturbance {
   class Sequence {
    public:
     Sequence() noexcept = default;  ///< identically zero
+    /// The disturbance d sampled from t every delta.
     Sequence(const TorqueDisturbance& d, Scalar t, Scalar delta) noexcept
         : bias_(d.bias), amplitude_(d.amplitude), d_(&d), t0_(t), delta_(delta) {
       const Scalar wt = Scalar(2 * EIGEN_PI) * d.frequency * t;
       for (int i = 0; i < 2; ++i) sin_cos(wt + d.phase[i], sin_[i], cos_[i]);
       sin_cos(Scalar(2 * EIGEN_PI) * d.frequency * delta, sin_step_, cos_step_);
     }
+    /// τ_d at the current sample.
     Vec2<Scalar> value() const noexcept {
       const Vec2<Scalar> v = bias_ + amplitude_.cwiseProduct(sin_);
       return d_ && d_->stepped() ? Vec2<Scalar>(v + d_->step_at(t0_ + Scalar(j_) * delta_)) : v;
     }
+    /// Move to the next sample, Δ later.
     void advance() noexcept {
       const Vec2<Scalar> s = sin_ * cos_step_ + cos_ * sin_step_;
       cos_ = cos_ * cos_step_ - sin_ * sin_step_;
@@ -133,6 +139,7 @@ struct ActuatorParams {
   Scalar stall_torque = std::numeric_limits<Scalar>::infinity();   ///< τ_stall [N m]; inf = no limit
   Scalar no_load_speed = std::numeric_limits<Scalar>::infinity();  ///< φ̇₀ [rad/s]; inf = a plain ±τ_stall limit
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_nonnegative("plant.actuator.time_constant", time_constant)).ok()) return e;
@@ -143,8 +150,11 @@ struct ActuatorParams {
     return {};
   }
 
+  /// True when the first-order lag is on.
   bool lagged() const noexcept { return time_constant > Scalar(0); }
+  /// True when the torque–speed limit is on.
   bool limited() const noexcept { return stall_torque < std::numeric_limits<Scalar>::infinity(); }
+  /// True when either part is on.
   bool active() const noexcept { return lagged() || limited(); }
 
   /// The torque a motor turning at `wheel_speed` delivers when asked for
@@ -161,6 +171,7 @@ struct ActuatorParams {
 /// The motors' state: the lagged torque τ_a [N m] (before the speed limit).
 template <class Scalar>
 struct ActuatorState {
+  /// τ_a, per wheel [N m]
   Vec2<Scalar> torque = Vec2<Scalar>::Zero();
 };
 
@@ -174,11 +185,16 @@ struct PlantStepInfo {
 /// Everything that defines the simulated robot.
 template <class Scalar>
 struct PlantParams {
+  /// the physical robot
   RobotParams<Scalar> robot;
+  /// viscous friction on the wheels
   WheelFriction<Scalar> friction;
+  /// the torque disturbance on the wheels
   TorqueDisturbance<Scalar> disturbance;
+  /// the motors
   ActuatorParams<Scalar> actuator;
 
+  /// The first invalid parameter of any part, or no error.
   ParamError validate() const noexcept {
     ParamError e = robot.validate();
     if (!e.ok()) return e;
@@ -191,9 +207,12 @@ struct PlantParams {
 template <class Scalar>
 using PlantState = Vec5<Scalar>;  ///< [x, y, θ, v, ω]
 
+/// The simulated robot: the reduced dynamics with friction, disturbance and motors, integrated by RK4
+/// over each control period (docs/theory.md 3.3).
 template <class Scalar>
 class Plant {
  public:
+  /// Validates params (throws InvalidParameter).
   explicit Plant(const PlantParams<Scalar>& params = {})
       : params_((throw_if_invalid(params.validate()), params)),
         dynamics_(params.robot, params.friction),
@@ -285,7 +304,9 @@ class Plant {
     return Status::ok;
   }
 
+  /// The parameters it was built with.
   const PlantParams<Scalar>& params() const noexcept { return params_; }
+  /// The reduced dynamics it integrates.
   const ReducedDynamics<Scalar>& dynamics() const noexcept { return dynamics_; }
 
  private:

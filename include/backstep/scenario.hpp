@@ -20,10 +20,14 @@
 
 namespace backstep {
 
+/// A list of 2-D points (the polygon's corners) in Eigen's aligned allocator.
 using Vec2List = std::vector<Vec2<double>, Eigen::aligned_allocator<Vec2<double>>>;
 
+/// The reference of a scenario: its shape and the parameters of that shape (the `trajectory.*` keys).
 struct TrajectoryConfig {
+  /// The trajectory's shape.
   enum class Type { linear, sinusoidal, rectangular, circular, waypoints };
+  /// which shape, and so which of the fields below apply
   Type type = Type::linear;
   // linear
   Vec2<double> start = Vec2<double>::Zero();  ///< [m] start point (linear, sinusoidal)
@@ -34,6 +38,7 @@ struct TrajectoryConfig {
   double amplitude = 1.0;          ///< A [m]
   double angular_frequency = 0.5;  ///< ω [rad/s]
   // rectangular (any polygon), visited in order at `speed`
+  /// [m], visited in order at speed (rectangular: any polygon)
   Vec2List corners = {Vec2<double>(0, 0), Vec2<double>(4, 0), Vec2<double>(4, 3), Vec2<double>(0, 3)};
   bool closed = true;  ///< back to the first corner
   // circular
@@ -42,12 +47,15 @@ struct TrajectoryConfig {
   double start_angle = -EIGEN_PI / 2;          ///< [rad] polar angle of the start point
   int direction = 1;                           ///< +1 counter-clockwise, −1 clockwise
   // waypoints (inline, or read from a CSV by the loader)
+  /// timed points (waypoints), inline or read from trajectory.csv by the loader
   std::vector<Waypoint<double>> waypoints;
+  /// how the waypoints are joined
   WaypointTrajectory<double>::Interpolation interpolation = WaypointTrajectory<double>::Interpolation::cubic;
 };
 
 /// The controller's configuration. `type` is one of controller_types().
 struct ControllerConfig {
+  /// one of controller_types()
   std::string type = "fixed";
   BacksteppingParams<double> backstepping;  ///< gains, limits, wheel PD (geometry from the nominal robot)
   GainTunerParams<double> adaptive;          ///< the gain tuner of the adaptive controllers
@@ -72,19 +80,25 @@ inline const std::vector<std::string>& controller_types() {
   return names;
 }
 
+/// A whole scenario file: the run, the reference, the nominal and the simulated robot, the controller,
+/// the sensors. The loader (src/backstep_io) fills it; a key left out keeps the default here.
 struct ScenarioConfig {
+  /// the scenario's name (defaults to the file's stem)
   std::string name = "scenario";
   double duration = 20;                              ///< [s]
   Vec3<double> initial_pose = Vec3<double>::Zero();  ///< [m, m, rad]
   Vec2<double> initial_velocity = Vec2<double>::Zero();  ///< [m/s, rad/s]
   double control_period = 0.01;  ///< T [s]
   int substeps = 10;             ///< RK4 steps per period
+  /// the reference
   TrajectoryConfig trajectory;
   RobotParams<double> robot;  ///< the controller's nominal model
   PlantParams<double> plant;  ///< the simulated robot (its own parameters: model uncertainty)
+  /// which controller and its settings
   ControllerConfig controller;
   SensorParams<double> sensors;  ///< what the controller sees (odometry_geometry: filled from `robot`)
 
+  /// The simulation's parameters in Scalar: period, substeps, duration, initial state and sensors.
   template <class Scalar>
   SimulationParams<Scalar> simulation_params() const {
     SimulationParams<Scalar> p;
@@ -121,6 +135,7 @@ RobotParams<Scalar> cast_robot(const RobotParams<double>& r) {
 }
 }  // namespace detail
 
+/// The trajectory c describes (throws InvalidParameter for an invalid shape).
 template <class Scalar>
 std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
   using T = TrajectoryConfig::Type;
@@ -152,6 +167,7 @@ std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
   return nullptr;
 }
 
+/// The simulated robot of s in Scalar: the plant's robot, friction, disturbance and motors.
 template <class Scalar>
 PlantParams<Scalar> plant_params(const ScenarioConfig& s) {
   PlantParams<Scalar> p;
@@ -171,6 +187,7 @@ PlantParams<Scalar> plant_params(const ScenarioConfig& s) {
   return p;
 }
 
+/// The back-stepping loop of s in Scalar, its geometry from the nominal robot.
 template <class Scalar>
 BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   const BacksteppingParams<double>& b = s.controller.backstepping;
@@ -189,6 +206,7 @@ BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   return p;
 }
 
+/// The gain tuner of s in Scalar.
 template <class Scalar>
 GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   const GainTunerParams<double>& a = s.controller.adaptive;
@@ -206,6 +224,7 @@ GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   return p;
 }
 
+/// adaptive-nn's direct model of s in Scalar.
 template <class Scalar>
 DirectModelParams<Scalar> direct_model_params(const ScenarioConfig& s) {
   const DirectModelParams<double>& d = s.controller.direct_model;
@@ -221,6 +240,7 @@ DirectModelParams<Scalar> direct_model_params(const ScenarioConfig& s) {
   return p;
 }
 
+/// adaptive-nn's identification run of s in Scalar.
 template <class Scalar>
 ExcitationParams<Scalar> excitation_params(const ScenarioConfig& s) {
   const ExcitationParams<double>& e = s.controller.excitation;
@@ -250,6 +270,7 @@ DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationRep
   return model;
 }
 
+/// adaptive-nn: the gain tuner with the direct model's learnt sensitivity.
 template <class Scalar>
 using AdaptiveNnController = AdaptiveBacksteppingController<Scalar, DirectModel<Scalar>>;
 
@@ -300,7 +321,7 @@ std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s
 }
 }  // namespace detail
 
-/// The paper's four scenarios with MATH.md's defaults ("linear",
+/// The paper's four scenarios with the library's defaults ("linear",
 /// "sinusoidal", "rectangular", "circular"), plant = nominal model, and
 /// "circular_mismatch". The YAML files in config/scenarios/ describe the
 /// same (a test checks it).
@@ -347,6 +368,7 @@ inline ScenarioConfig paper_scenario(const std::string& name) {
   return s;
 }
 
+/// The paper's four scenarios: linear, sinusoidal, rectangular, circular.
 inline const std::vector<std::string>& paper_scenario_names() {
   static const std::vector<std::string> names = {"linear", "sinusoidal", "rectangular", "circular"};
   return names;
@@ -356,16 +378,23 @@ inline const std::vector<std::string>& paper_scenario_names() {
 template <class Scalar>
 class ScenarioRun {
  public:
+  /// Builds the trajectory, the plant and the controller of s (controller_type overrides
+  /// s.controller.type when not empty); throws InvalidParameter.
   explicit ScenarioRun(const ScenarioConfig& s, const std::string& controller_type = "")
       : trajectory_(make_trajectory<Scalar>(s.trajectory)),
         plant_(plant_params<Scalar>(s)),
         controller_(make_controller<Scalar>(s, controller_type)),
         simulation_(*trajectory_, plant_, *controller_, s.simulation_params<Scalar>()) {}
 
+  /// The simulation to step or run.
   Simulation<Scalar>& simulation() noexcept { return simulation_; }
+  /// The simulation (its log, state and faults).
   const Simulation<Scalar>& simulation() const noexcept { return simulation_; }
+  /// The controller in the loop.
   Controller<Scalar>& controller() noexcept { return *controller_; }
+  /// The simulated robot.
   const Plant<Scalar>& plant() const noexcept { return plant_; }
+  /// The reference.
   const Trajectory<Scalar>& trajectory() const noexcept { return *trajectory_; }
 
  private:

@@ -38,8 +38,10 @@ enum class Feedback : std::uint8_t {
   odometry,  ///< dead reckoning from the wheel encoders
 };
 
+/// The measurement chain's settings (the `sensors.*` keys); the defaults are the ideal loop.
 template <class Scalar>
 struct SensorParams {
+  /// Where the pose comes from: the truth or the encoders' odometry.
   Feedback feedback = Feedback::truth;
   int encoder_ticks_per_rev = 0;                        ///< 0 = exact wheel angles
   Vec3<Scalar> pose_noise = Vec3<Scalar>::Zero();       ///< [σx, σy, σθ] [m, m, rad]
@@ -55,11 +57,14 @@ struct SensorParams {
     return feedback == Feedback::truth && encoder_ticks_per_rev == 0 && (pose_noise.array() == 0).all() &&
            (velocity_noise.array() == 0).all() && delay == Scalar(0) && dropout == Scalar(0) && !has_blackout();
   }
+  /// True when a blackout interval [t_start, t_end) is set.
   bool has_blackout() const noexcept { return blackout[0] < blackout[1]; }
 
   /// The delay in control periods (valid only after validate(period)).
   long delay_periods(Scalar period) const noexcept { return long(std::llround(double(delay) / double(period))); }
 
+  /// The first setting out of range (the delay must be a whole number of periods of length period), or
+  /// no error.
   ParamError validate(Scalar period) const noexcept {
     ParamError e;
     if (encoder_ticks_per_rev < 0 || encoder_ticks_per_rev > (1 << 24))
@@ -147,6 +152,7 @@ class SensorModel {
     return out;
   }
 
+  /// The settings it was built with.
   const SensorParams<Scalar>& params() const noexcept { return p_; }
   /// The odometry pose estimate (the robot's dead reckoning), before noise.
   const Vec3<Scalar>& odometry() const noexcept { return odometry_; }

@@ -1,5 +1,5 @@
-// Floor 2: a two-layer sigmoid network with compile-time sizes (MATH.md,
-// "Two-layer sigmoid network (eqs. 42–47)").
+// Floor 2: a two-layer sigmoid network with compile-time sizes (paper eqs.
+// 42–47; docs/theory.md section 9).
 //
 //     x̄ = [1, x],  b = V x̄,  z = σ(b),  z̄ = [1, z],  a = W z̄,  y = σ_out(a)
 //     σ(s) = 1 / (1 + e^(−s)),   σ' = σ (1 − σ)
@@ -40,6 +40,7 @@
 
 namespace backstep {
 
+/// The output layer: linear, or a sigmoid scaled to [lo, hi] per output.
 enum class OutputKind { linear, scaled_sigmoid };
 
 /// Name used in the text format: "linear" or "scaled_sigmoid".
@@ -69,8 +70,11 @@ struct TrainOptions {
 /// Per-component affine normalisation y = (x − offset) ⊙ scale. Real-time safe.
 template <class Scalar, int N>
 struct AffineMap {
+  /// A vector of N Scalars.
   using Vector = Eigen::Matrix<Scalar, N, 1>;
+  /// subtracted first
   Vector offset = Vector::Zero();
+  /// then multiplied, entry by entry
   Vector scale = Vector::Ones();
 
   /// Maps [lo, hi] onto [−1, 1] per component (requires lo < hi; not checked).
@@ -128,21 +132,31 @@ class SigmoidNet {
   static_assert(In > 0 && Hidden > 0 && Out > 0, "SigmoidNet sizes must be positive");
 
  public:
+  /// In, the number of inputs.
   static constexpr int kInputs = In;
+  /// Hidden, the number of sigmoid units.
   static constexpr int kHidden = Hidden;
+  /// Out, the number of outputs.
   static constexpr int kOutputs = Out;
+  /// Kind, the output layer.
   static constexpr OutputKind kKind = Kind;
 
+  /// x, the input.
   using Input = Eigen::Matrix<Scalar, In, 1>;
+  /// y, the output.
   using Output = Eigen::Matrix<Scalar, Out, 1>;
+  /// A vector of one value per hidden unit.
   using HiddenVector = Eigen::Matrix<Scalar, Hidden, 1>;
   /// Hidden × (In+1), column-major: b = V x̄ is a sum of contiguous columns.
   using WeightsV = Eigen::Matrix<Scalar, Hidden, In + 1>;
   /// Out × (Hidden+1), row-major: a = W z̄ and backprop walk contiguous rows.
   using WeightsW = Eigen::Matrix<Scalar, Out, Hidden + 1, Eigen::RowMajor>;
+  /// ∂y/∂x, Out × In.
   using Jacobian = Eigen::Matrix<Scalar, Out, In>;
+  /// The columns ∂y/∂x_j of Count chosen inputs.
   template <int Count>
   using JacobianColumns = Eigen::Matrix<Scalar, Out, Count>;
+  /// The SGD settings.
   using Options = TrainOptions<Scalar>;
 
   /// Linear output. Weights are `initialize(0, 0)` (seed 0, Xavier-like
@@ -185,6 +199,7 @@ class SigmoidNet {
     throw_if_invalid(options.validate());
     opts_ = options;
   }
+  /// The SGD settings in use.
   const Options& train_options() const noexcept { return opts_; }
 
   /// Per-output loss weights ω (finite, ≥ 0; default all ones). Throws
@@ -193,10 +208,12 @@ class SigmoidNet {
     for (int o = 0; o < Out; ++o) throw_if_invalid(check_nonnegative("output_weights", w(o)));
     out_weight_ = w;
   }
+  /// The per-output loss weights ω.
   const Output& output_weights() const noexcept { return out_weight_; }
 
   /// Scaled-sigmoid range (for linear output: lo = 0, hi = 1, unused).
   const Output& range_lo() const noexcept { return lo_; }
+  /// The upper end of the range.
   const Output& range_hi() const noexcept { return hi_; }
 
   /// Replaces the scaled-sigmoid range (finite, lo < hi; throws
@@ -231,7 +248,9 @@ class SigmoidNet {
     reset_state();
   }
 
+  /// V, the hidden-layer weights (column 0 the biases).
   const WeightsV& V() const noexcept { return V_; }
+  /// W, the output-layer weights (column 0 the biases).
   const WeightsW& W() const noexcept { return W_; }
 
   /// Replace V (all entries finite; throws InvalidParameter otherwise,

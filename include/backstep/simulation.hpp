@@ -20,6 +20,7 @@
 
 namespace backstep {
 
+/// How a run is simulated: the control period, the integration, the duration, the start and the sensors.
 template <class Scalar>
 struct SimulationParams {
   Scalar control_period = Scalar(0.01);  ///< T [s]
@@ -31,6 +32,7 @@ struct SimulationParams {
   /// Number of control periods (rows of the log).
   long periods() const noexcept { return long(std::llround(double(duration) / double(control_period))); }
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_positive("simulation.control_period", control_period)).ok()) return e;
@@ -50,20 +52,40 @@ struct SimulationParams {
 /// one row-major N × kLogColumns array (Python views it without a copy).
 template <class Scalar>
 struct LogRow {
-  Scalar t;
-  Scalar x, y, theta;
-  Scalar x_r, y_r, theta_r, v_r, omega_r;
-  Scalar e_x, e_y, e_theta;
-  Scalar v, omega;
-  Scalar v_c, omega_c;
-  Scalar tau_r, tau_l;
-  Scalar k_x, k_y, k_theta;
-  Scalar e_v, e_omega;  ///< velocity tracking errors v_c − v_m, ω_c − ω_m (as the controller saw them)
-  Scalar status;        ///< the controller's Status bits, as a number
-  Scalar x_m, y_m, theta_m, v_m, omega_m;  ///< what the controller measured (NaN: the measurement was lost)
-  Scalar tau_r_applied, tau_l_applied;     ///< the motor torques applied at t_k (after lag and torque–speed limit)
+  Scalar t;        ///< t_k = k T [s]
+  Scalar x;        ///< true pose at t_k [m]
+  Scalar y;        ///< [m]
+  Scalar theta;    ///< [rad]
+  Scalar x_r;      ///< reference pose at t_k [m]
+  Scalar y_r;      ///< [m]
+  Scalar theta_r;  ///< [rad]
+  Scalar v_r;      ///< reference speed [m/s]
+  Scalar omega_r;  ///< reference yaw rate [rad/s]
+  Scalar e_x;      ///< true tracking error in the robot frame [m]
+  Scalar e_y;      ///< [m]
+  Scalar e_theta;  ///< [rad]
+  Scalar v;        ///< true body velocity [m/s]
+  Scalar omega;    ///< [rad/s]
+  Scalar v_c;      ///< commanded velocity [m/s]
+  Scalar omega_c;  ///< [rad/s]
+  Scalar tau_r;    ///< commanded wheel torques [N m]
+  Scalar tau_l;    ///< [N m]
+  Scalar k_x;      ///< the gains in use [1/s]
+  Scalar k_y;      ///< [1/m²]
+  Scalar k_theta;  ///< [1/m]
+  Scalar e_v;      ///< velocity tracking error v_c − v_m, as the controller saw it [m/s]
+  Scalar e_omega;  ///< ω_c − ω_m [rad/s]
+  Scalar status;   ///< the controller's Status bits, as a number
+  Scalar x_m;      ///< what the controller measured (NaN: the measurement was lost) [m]
+  Scalar y_m;      ///< [m]
+  Scalar theta_m;  ///< [rad]
+  Scalar v_m;      ///< [m/s]
+  Scalar omega_m;  ///< [rad/s]
+  Scalar tau_r_applied;  ///< the motor torques applied at t_k (after lag and torque–speed limit) [N m]
+  Scalar tau_l_applied;  ///< [N m]
 };
 
+/// The number of columns of a LogRow.
 constexpr int kLogColumns = 31;
 /// Column names, in LogRow's order, as the CSV header and Python use them.
 inline constexpr std::array<const char*, kLogColumns> kLogColumnNames = {
@@ -76,6 +98,8 @@ inline constexpr std::array<const char*, kLogColumns> kLogColumnUnits = {
     "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits",
     "m", "m", "rad", "m/s", "rad/s", "N m", "N m"};
 
+/// The closed loop: trajectory, controller and plant stepped period by period, each period logged
+/// (docs/theory.md section 5).
 template <class Scalar>
 class Simulation {
  public:
@@ -109,6 +133,7 @@ class Simulation {
     faults_ = 0;
   }
 
+  /// True when every period of the duration has run.
   bool done() const noexcept { return k_ >= p_.periods(); }
 
   /// One control period. Real-time safe (the log is preallocated). A
@@ -179,9 +204,13 @@ class Simulation {
     return tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));
   }
 
+  /// The log so far, one row per period.
   const std::vector<LogRow<Scalar>>& log() const noexcept { return log_; }
+  /// The plant's true state now.
   const PlantState<Scalar>& state() const noexcept { return state_; }
+  /// The parameters it was built with.
   const SimulationParams<Scalar>& params() const noexcept { return p_; }
+  /// Periods whose controller step faulted so far.
   long faults() const noexcept { return faults_; }
 
  private:

@@ -1,6 +1,6 @@
 // Floor 2: how hard the wheels may push before the robot pops a wheelie,
-// tips onto its caster or spins its wheels (docs/theory.md, "Traction and
-// tipping limits").
+// tips onto its caster or spins its wheels (docs/theory.md
+// 11.6).
 //
 // Side view of the robot: the wheels touch the floor under the axle
 // midpoint A, the caster at c ahead of A (c < 0: behind), the chassis's
@@ -37,9 +37,12 @@ namespace backstep {
 /// A closed interval of the summed wheel torque τ_R + τ_L [N m].
 template <class Scalar>
 struct TorqueSumRange {
+  /// the lowest sum [N m]
   Scalar lo = -std::numeric_limits<Scalar>::infinity();
+  /// the highest sum [N m]
   Scalar hi = std::numeric_limits<Scalar>::infinity();
 
+  /// True when tau lies in [lo, hi].
   bool contains(Scalar tau) const noexcept { return tau >= lo && tau <= hi; }
 };
 
@@ -51,6 +54,8 @@ struct SupportForces {
   Scalar traction;       ///< F, both wheels together, + forward
 };
 
+/// The traction and tipping limits of the nominal robot: what summed torque and forward acceleration
+/// its supports allow.
 template <class Scalar>
 class TractionLimits {
  public:
@@ -106,6 +111,7 @@ class TractionLimits {
     return out;
   }
 
+  /// The robot whose limits these are.
   const RobotParams<Scalar>& robot() const noexcept { return r_; }
 
  private:
@@ -131,9 +137,11 @@ Vec2<Scalar> limit_torque_sum(const Vec2<Scalar>& tau, const TorqueSumRange<Scal
 /// limits it applies.
 template <class Scalar>
 struct PhysicalLimits {
+  /// whether the limits apply (off by default)
   bool enabled = false;
   RobotParams<Scalar> robot;  ///< the controller's nominal robot (its supports and friction)
 
+  /// The robot's error when enabled, or no error.
   ParamError validate() const noexcept { return enabled ? robot.validate() : ParamError{}; }
 };
 
@@ -145,9 +153,11 @@ struct PhysicalLimits {
 template <class Scalar>
 class PhysicalLimiter {
  public:
+  /// The limits of p.robot when p.enabled (throws InvalidParameter when it cannot stand on its supports).
   explicit PhysicalLimiter(const PhysicalLimits<Scalar>& p)
       : enabled_(p.enabled), limits_(p.enabled ? p.robot : RobotParams<Scalar>{}) {}
 
+  /// True when the limits apply.
   bool enabled() const noexcept { return enabled_; }
 
   /// The torque range at turn rate ω, remembered for clip(); and the v̇_c
@@ -167,6 +177,7 @@ class PhysicalLimiter {
     return out;
   }
 
+  /// The limits applied.
   const TractionLimits<Scalar>& limits() const noexcept { return limits_; }
 
  private:

@@ -1,5 +1,5 @@
-// Floor 2: reference trajectories behind one interface (MATH.md
-// "Reference trajectories").
+// Floor 2: reference trajectories behind one interface (docs/theory.md
+// section 4).
 //
 // A trajectory answers `sample(t)` with the reference pose q_r, v_r, ω_r and
 // their rates, analytic where the shape allows. θ_r = atan2(ẏ_r, ẋ_r),
@@ -14,6 +14,7 @@
 
 namespace backstep {
 
+/// The reference at one instant: pose, velocities and their rates.
 template <class Scalar>
 struct ReferenceSample {
   Vec3<Scalar> pose = Vec3<Scalar>::Zero();  ///< q_r = [x_r, y_r, θ_r]
@@ -60,6 +61,7 @@ ReferenceSample<Scalar> sample_from_derivatives(Scalar x, Scalar y, Scalar dx, S
 template <class Scalar>
 class LinearTrajectory final : public Trajectory<Scalar> {
  public:
+  /// A line from start with the given heading [rad] and speed [m/s] (validated: throws InvalidParameter).
   LinearTrajectory(Vec2<Scalar> start = Vec2<Scalar>::Zero(), Scalar heading = Scalar(EIGEN_PI / 4),
                    Scalar speed = Scalar(0.5))
       : start_(start), heading_(heading), speed_(speed) {
@@ -85,6 +87,8 @@ class LinearTrajectory final : public Trajectory<Scalar> {
 template <class Scalar>
 class SinusoidalTrajectory final : public Trajectory<Scalar> {
  public:
+  /// x = start_x + forward_speed t, y = start_y + amplitude sin(angular_frequency t) (validated: throws
+  /// InvalidParameter).
   SinusoidalTrajectory(Scalar forward_speed = Scalar(0.5), Scalar amplitude = Scalar(1),
                        Scalar angular_frequency = Scalar(0.5), Vec2<Scalar> start = Vec2<Scalar>::Zero())
       : u_(forward_speed), a_(amplitude), w_(angular_frequency), start_(start) {
@@ -110,6 +114,8 @@ class SinusoidalTrajectory final : public Trajectory<Scalar> {
 template <class Scalar>
 class CircularTrajectory final : public Trajectory<Scalar> {
  public:
+  /// A circle of radius about centre from start_angle, counter-clockwise (direction >= 0) or clockwise,
+  /// at speed (validated: throws InvalidParameter).
   CircularTrajectory(Vec2<Scalar> centre = Vec2<Scalar>::Zero(), Scalar radius = Scalar(1.5),
                      Scalar speed = Scalar(0.5), Scalar start_angle = Scalar(-EIGEN_PI / 2), int direction = 1)
       : centre_(centre), r_(radius), speed_(speed), phi0_(start_angle), dir_(direction >= 0 ? 1 : -1) {
@@ -139,7 +145,9 @@ class CircularTrajectory final : public Trajectory<Scalar> {
 /// A timed waypoint: the robot should be at (x, y) at time t.
 template <class Scalar>
 struct Waypoint {
-  Scalar t, x, y;
+  Scalar t;  ///< [s]
+  Scalar x;  ///< [m]
+  Scalar y;  ///< [m]
 };
 
 /// Through timed waypoints, either piecewise linear (constant speed per
@@ -150,8 +158,10 @@ struct Waypoint {
 template <class Scalar>
 class WaypointTrajectory final : public Trajectory<Scalar> {
  public:
+  /// How the waypoints are joined: straight segments or a C¹ cubic spline.
   enum class Interpolation { linear, cubic };
 
+  /// At least two waypoints with strictly increasing times (throws InvalidParameter otherwise).
   WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation)
       : pts_(std::move(points)), interp_(interpolation) {
     if (pts_.size() < 2)
@@ -175,9 +185,11 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     end_heading_ = segment_heading(n - 2, Scalar(0));
   }
 
-  /// The duration the waypoints span.
+  /// The first waypoint's time [s].
   Scalar start_time() const noexcept { return pts_.front().t; }
+  /// The last waypoint's time [s].
   Scalar end_time() const noexcept { return pts_.back().t; }
+  /// The waypoints, as given.
   const std::vector<Waypoint<Scalar>>& waypoints() const noexcept { return pts_; }
 
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {

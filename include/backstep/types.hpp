@@ -25,12 +25,19 @@
 
 namespace backstep {
 
+/// A column 2-vector of Scalar (a body velocity, a wheel pair, a command).
 template <class Scalar> using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+/// A column 3-vector of Scalar (a pose x, y, θ, an error, a gain triple).
 template <class Scalar> using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+/// A column 5-vector of Scalar (the plant's state: pose and body velocity).
 template <class Scalar> using Vec5 = Eigen::Matrix<Scalar, 5, 1>;
+/// A 2×2 matrix of Scalar.
 template <class Scalar> using Mat2 = Eigen::Matrix<Scalar, 2, 2>;
+/// A 3×3 matrix of Scalar.
 template <class Scalar> using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
+/// A 3×2 matrix of Scalar (a pose's sensitivity to a 2-vector).
 template <class Scalar> using Mat32 = Eigen::Matrix<Scalar, 3, 2>;
+/// A 2×3 matrix of Scalar.
 template <class Scalar> using Mat23 = Eigen::Matrix<Scalar, 2, 3>;
 
 /// Outcome of one real-time step. Values are bit flags so a step can report
@@ -47,10 +54,13 @@ enum class Status : std::uint8_t {
   fault_invalid_dt = 1u << 7,     ///< dt was zero, negative or not finite
 };
 
+/// The union of two sets of status flags.
 constexpr Status operator|(Status a, Status b) noexcept {
   return static_cast<Status>(static_cast<std::uint8_t>(a) | static_cast<std::uint8_t>(b));
 }
+/// Adds the flags of b to a.
 constexpr Status& operator|=(Status& a, Status b) noexcept { return a = a | b; }
+/// True when s has the bit of flag set.
 constexpr bool has(Status s, Status flag) noexcept {
   return (static_cast<std::uint8_t>(s) & static_cast<std::uint8_t>(flag)) != 0;
 }
@@ -94,11 +104,13 @@ Scalar wrap_angle(Scalar a) noexcept {
   return a - pi;
 }
 
+/// True when a is neither NaN nor infinite.
 template <class Scalar>
 bool is_finite(Scalar a) noexcept {
   return std::isfinite(a);
 }
 
+/// True when every entry of m is finite (one vectorised reduction, no branch per entry).
 template <class Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
   // (m − m) is zero only for finite entries, NaN and Inf give NaN, so the
@@ -107,6 +119,7 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
   return (m.derived().array() - m.derived().array()).sum() == 0;
 }
 
+/// True when dt can be a time step: finite and > 0.
 template <class Scalar>
 bool valid_dt(Scalar dt) noexcept {
   return std::isfinite(dt) && dt > Scalar(0);
@@ -116,11 +129,16 @@ bool valid_dt(Scalar dt) noexcept {
 /// what was expected. `key == nullptr` means valid. Kept free of std::string
 /// so the core can validate in builds without exceptions or heap.
 struct ParamError {
+  /// The failing parameter's name, or nullptr when valid.
   const char* key = nullptr;
+  /// The value it had.
   double value = 0.0;
+  /// What it should have been, e.g. "a finite value > 0".
   const char* expected = nullptr;
 
+  /// True when no check failed.
   constexpr bool ok() const noexcept { return key == nullptr; }
+  /// "key = value: expected what", the text of the exception and of the loader's errors.
   std::string message() const {
     return std::string(key) + " = " + format_value(value) + ": expected " + expected;
   }
@@ -135,17 +153,20 @@ struct ParamError {
   }
 };
 
-/// Helpers for validators: return the first failing check.
+/// An error naming key unless v is finite and > 0 (the validators chain these
+/// helpers and return the first failure).
 template <class Scalar>
 inline ParamError check_positive(const char* key, Scalar v) noexcept {
   return (std::isfinite(v) && v > Scalar(0)) ? ParamError{}
                                              : ParamError{key, double(v), "a finite value > 0"};
 }
+/// An error naming key unless v is finite and >= 0.
 template <class Scalar>
 inline ParamError check_nonnegative(const char* key, Scalar v) noexcept {
   return (std::isfinite(v) && v >= Scalar(0)) ? ParamError{}
                                               : ParamError{key, double(v), "a finite value >= 0"};
 }
+/// An error naming key unless v is finite.
 template <class Scalar>
 inline ParamError check_finite(const char* key, Scalar v) noexcept {
   return std::isfinite(v) ? ParamError{} : ParamError{key, double(v), "a finite number"};
@@ -154,8 +175,10 @@ inline ParamError check_finite(const char* key, Scalar v) noexcept {
 /// Thrown at construction when parameters are invalid (never from a step).
 class InvalidParameter : public std::invalid_argument {
  public:
+  /// The exception for the failure e; what() is e.message().
   explicit InvalidParameter(const ParamError& e)
       : std::invalid_argument(e.message()), key_(e.key) {}
+  /// The name of the parameter that failed (e.g. "robot.wheel_radius").
   const std::string& key() const noexcept { return key_; }
 
  private:

@@ -1,5 +1,5 @@
-// Floor 3: the PD wheel-velocity loop (paper eqs. 16–17, MATH.md "PD
-// wheel-velocity loop"), in wheel space.
+// Floor 3: the PD wheel-velocity loop (paper eqs. 16–17, docs/theory.md
+// 5.3), in wheel space.
 //
 //   e_c = φ̇_c − φ̇           (commanded minus measured wheel speeds, rad/s)
 //   τ   = K_P e_c + K_D ė_c,  ė_c low-pass filtered with time constant T_f
@@ -13,6 +13,7 @@
 
 namespace backstep {
 
+/// Gains and limits of the PD wheel-velocity loop (docs/theory.md 5.3, 5.4).
 template <class Scalar>
 struct WheelPdParams {
   Vec2<Scalar> kp = Vec2<Scalar>::Constant(Scalar(5));     ///< K_PR, K_PL [N m s/rad]
@@ -21,6 +22,7 @@ struct WheelPdParams {
   Scalar torque_max = Scalar(10);           ///< per-wheel |τ| limit [N m]
   bool curvature_keeping = true;            ///< scale both torques together when one saturates
 
+  /// The first parameter out of range (kp > 0, kd and T_f >= 0, torque_max > 0), or no error.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_positive("controller.wheel_pd.kp[0]", kp[0])).ok()) return e;
@@ -32,6 +34,7 @@ struct WheelPdParams {
   }
 };
 
+/// What one step of the wheel loop computed.
 template <class Scalar>
 struct WheelPdOutput {
   Vec2<Scalar> torque = Vec2<Scalar>::Zero();      ///< [τ_R, τ_L] after saturation [N m]
@@ -50,9 +53,12 @@ Vec2<Scalar> saturate_torque(const Vec2<Scalar>& tau, Scalar limit, bool keep_ra
   return tau.cwiseMax(-limit).cwiseMin(limit);
 }
 
+/// The PD loop from wheel-speed command to wheel torque, with a filtered
+/// derivative and a saturation that can keep the curvature.
 template <class Scalar>
 class WheelPd {
  public:
+  /// Validates params (throws InvalidParameter naming the key).
   explicit WheelPd(const WheelPdParams<Scalar>& params = {}) : p_(params) { throw_if_invalid(params.validate()); }
 
   /// Forget the derivative history (the next step's ė_c is zero).
@@ -87,6 +93,7 @@ class WheelPd {
     return saturated ? Status::torque_saturated : Status::ok;
   }
 
+  /// The parameters it was built with.
   const WheelPdParams<Scalar>& params() const noexcept { return p_; }
 
  private:

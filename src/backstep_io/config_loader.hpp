@@ -25,6 +25,7 @@ namespace backstep::io {
 /// file "--set".
 class ConfigError : public std::runtime_error {
  public:
+  /// The error at file:line (0 = unknown) about key (may be empty); what() is the located line.
   ConfigError(std::string file, int line, std::string key, std::string detail);
 
   std::string file;    ///< the file the problem is in (as given), or "--set"
@@ -58,8 +59,8 @@ struct KeyInfo {
   std::string default_value;  ///< as YAML would write it, or a description
   std::string range;          ///< e.g. "> 0", empty if any finite value
   std::string applies_to;     ///< e.g. "trajectory.type: circular", empty if always
-  std::string description;
-  bool required = false;
+  std::string description;    ///< what the key sets, one line
+  bool required = false;      ///< true for the keys a scenario must give (duration, trajectory.type)
 };
 
 /// Every key a scenario file may hold, in table order.

@@ -18,6 +18,7 @@ namespace backstep::io {
 /// with std::to_chars: about 1.5 s per 10⁶ rows (450 MB). Throws
 /// std::runtime_error when the file cannot be written.
 void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log);
+/// The same for a float run's log (values as %.9g).
 void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log);
 
 /// What the metrics are of.
@@ -29,10 +30,10 @@ struct RunInfo {
   long faults = 0;               ///< periods whose controller step faulted
 };
 
-/// The metrics as JSON text:
-/// `{"scenario": ..., "controller": ..., "scalar": ..., "control_period_s": ...,
-///   "metrics": {"position_iae_m_s": ..., ..., "reach_time_s": null if never, ...},
-///   "faults": N}`. Non-finite values are null. `indent` < 0: one line.
+/// The metrics as JSON text: `{"scenario": ..., "controller": ..., "scalar": ...,`
+/// `"control_period_s": ..., "metrics": {"position_iae_m_s": ..., ...,`
+/// `"reach_time_s": null if never, ...}, "faults": N}`. Non-finite values are
+/// null. `indent` < 0: one line.
 std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent = 2);
 
 /// metrics_to_json() into a file (with a final newline). Throws
