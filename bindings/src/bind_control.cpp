@@ -108,8 +108,8 @@ void bind_trajectories(py::module_& m) {
           },
           py::arg("corners"), py::arg("speed") = 0.5, py::arg("closed") = true,
           "The paper's rectangle (any polygon): corners visited in order at constant speed from t = 0.")
-      .def_property_readonly("start_time", &WT::start_time)
-      .def_property_readonly("end_time", &WT::end_time)
+      .def_property_readonly("start_time", &WT::start_time, "The first waypoint's time [s].")
+      .def_property_readonly("end_time", &WT::end_time, "The last waypoint's time [s].")
       .def_property_readonly(
           "points", [to_points](const WT& w) { return to_points(w.waypoints()); }, "The N x 3 [t, x, y] rows.");
   m.def(
@@ -133,12 +133,12 @@ void bind_kanayama(py::module_& m) {
              return g;
            }),
            py::arg("k_x") = dg.k_x, py::arg("k_y") = dg.k_y, py::arg("k_theta") = dg.k_theta)
-      .def_readwrite("k_x", &G::k_x)
-      .def_readwrite("k_y", &G::k_y)
-      .def_readwrite("k_theta", &G::k_theta)
+      .def_readwrite("k_x", &G::k_x, "K_x [1/s]")
+      .def_readwrite("k_y", &G::k_y, "K_y [1/m^2]")
+      .def_readwrite("k_theta", &G::k_theta, "K_theta [1/m]")
       .def("vector", &G::vector, "[K_x, K_y, K_theta]")
-      .def_static("from_vector", &G::from_vector, py::arg("k"))
-      .def("validate", [](const G& g) { check(g.validate()); })
+      .def_static("from_vector", &G::from_vector, py::arg("k"), "The gains from [K_x, K_y, K_theta].")
+      .def("validate", [](const G& g) { check(g.validate()); }, kValidateDoc)
       .def("__repr__", [](const G& g) {
         return "KanayamaGains(k_x=" + repr_number(g.k_x) + ", k_y=" + repr_number(g.k_y) +
                ", k_theta=" + repr_number(g.k_theta) + ")";
@@ -158,7 +158,7 @@ void bind_kanayama(py::module_& m) {
       .def_readwrite("omega_max", &L::omega_max, "|omega_c| [rad/s]")
       .def_readwrite("accel_max", &L::accel_max, "|dv_c/dt| [m/s^2]")
       .def_readwrite("alpha_max", &L::alpha_max, "|domega_c/dt| [rad/s^2]")
-      .def("validate", [](const L& l) { check(l.validate()); });
+      .def("validate", [](const L& l) { check(l.validate()); }, kValidateDoc);
 
   m.def("kanayama_law", &kanayama_law<S>, py::arg("error"), py::arg("v_r"), py::arg("omega_r"), py::arg("gains"),
         "Kanayama's law without limits: [v_c, omega_c].");
@@ -171,7 +171,7 @@ void bind_kanayama(py::module_& m) {
       .def_property_readonly("command", [](const KS& s) { return s.out.command; }, "[v_c, omega_c] after limits")
       .def_property_readonly("unlimited", [](const KS& s) { return s.out.unlimited; }, "[v_c, omega_c] before limits")
       .def_property_readonly("command_rate", [](const KS& s) { return s.out.command_rate; }, "[dv_c/dt, domega_c/dt]")
-      .def_readonly("status", &KS::status);
+      .def_readonly("status", &KS::status, "Status of the step (bit flags; is_fault(status) for the safe fallback)");
 
   using K = KanayamaController<S>;
   py::class_<K>(m, "KanayamaController", "Kanayama's back-stepping kinematic controller with velocity limits.")
@@ -187,8 +187,8 @@ void bind_kanayama(py::module_& m) {
             return r;
           },
           py::arg("ref"), py::arg("pose"), py::arg("gains"), py::arg("dt"), "One control period.")
-      .def_property_readonly("limits", &K::limits)
-      .def_property_readonly("last_command", &K::last_command);
+      .def_property_readonly("limits", &K::limits, "The VelocityLimits it was built with.")
+      .def_property_readonly("last_command", &K::last_command, "The last command [v_c, omega_c], from which the acceleration limit works.");
 }
 
 void bind_wheel_pd(py::module_& m) {
@@ -207,18 +207,18 @@ void bind_wheel_pd(py::module_& m) {
       .def_readwrite("derivative_filter", &P::derivative_filter, "T_f [s]")
       .def_readwrite("torque_max", &P::torque_max, "per-wheel |tau| limit [N m]")
       .def_readwrite("curvature_keeping", &P::curvature_keeping, "scale both torques together when one saturates")
-      .def("validate", [](const P& p) { check(p.validate()); });
+      .def("validate", [](const P& p) { check(p.validate()); }, kValidateDoc);
 
   using WS = StepResult<WheelPdOutput<S>>;
   py::class_<WS>(m, "WheelPdOutput", "One step of WheelPd.")
       .def_property_readonly("torque", [](const WS& s) { return s.out.torque; }, "[tau_R, tau_L] [N m]")
       .def_property_readonly("error", [](const WS& s) { return s.out.error; }, "e_c [rad/s]")
       .def_property_readonly("error_rate", [](const WS& s) { return s.out.error_rate; }, "filtered de_c/dt")
-      .def_readonly("status", &WS::status);
+      .def_readonly("status", &WS::status, "Status of the step (bit flags; is_fault(status) for the safe fallback)");
 
   py::class_<WheelPd<S>>(m, "WheelPd", "The PD wheel-velocity loop in wheel space.")
       .def(py::init<const P&>(), py::arg_v("params", P{}, "WheelPdParams()"))
-      .def("reset", &WheelPd<S>::reset)
+      .def("reset", &WheelPd<S>::reset, "Forget the derivative history (the next step's de_c/dt is zero).")
       .def(
           "step",
           [](WheelPd<S>& pd, const V2& command, const V2& speed, S dt) {
@@ -226,8 +226,9 @@ void bind_wheel_pd(py::module_& m) {
             r.status = pd.step(command, speed, dt, r.out);
             return r;
           },
-          py::arg("wheel_speed_command"), py::arg("wheel_speed"), py::arg("dt"))
-      .def_property_readonly("params", &WheelPd<S>::params);
+          py::arg("wheel_speed_command"), py::arg("wheel_speed"), py::arg("dt"),
+          "One period: the torques for the wheel-speed command and the measured wheel speeds [rad/s].")
+      .def_property_readonly("params", &WheelPd<S>::params, "The WheelPdParams it was built with.");
 
   m.def(
       "saturate_torque",
@@ -250,29 +251,30 @@ void bind_gain_tuner(py::module_& m) {
       .def_readwrite("cost_weights", &P::cost_weights, "[gamma_x, gamma_y, gamma_theta]")
       .def_readwrite("learning_rate", &P::learning_rate, "eta per gain [k_x, k_y, k_theta]")
       .def_readwrite("adapt", &P::adapt, "which gains adapt [k_x, k_y, k_theta] (bool)")
-      .def_readwrite("k_min", &P::k_min)
-      .def_readwrite("k_max", &P::k_max)
-      .def_readwrite("gradient", &P::gradient)
-      .def_readwrite("gradient_scale", &P::gradient_scale)
+      .def_readwrite("k_min", &P::k_min, "lower bounds of the projection (> 0)")
+      .def_readwrite("k_max", &P::k_max, "upper bounds of the projection")
+      .def_readwrite("gradient", &P::gradient, "GradientForm: paper or full (with the dT_e/dtheta term; the default)")
+      .def_readwrite("gradient_scale", &P::gradient_scale, "g0: gradients much larger are scaled towards a step of eta g0; 0 = off")
       .def_readwrite("leakage", &P::leakage, "sigma [1/s]")
       .def_readwrite("min_damping", &P::min_damping, "zeta_min")
       .def_readwrite("dead_zone", &P::dead_zone, "[delta_pos m, delta_theta rad] of the dead zone against noise (0: off)")
-      .def("validate", [](const P& p) { check(p.validate()); });
+      .def("validate", [](const P& p) { check(p.validate()); }, kValidateDoc);
 
   using T = GainTuner<S>;
   py::class_<T>(m, "GainTuner", "Gradient descent on J = e^T Gamma e / 2 over [K_x, K_y, K_theta], projected.")
       .def(py::init<const P&, const KanayamaGains<S>&>(), py::arg_v("params", P{}, "GainTunerParams()"),
            py::arg_v("initial", KanayamaGains<S>{}, "KanayamaGains()"))
-      .def("reset", [](T& t, const KanayamaGains<S>& g) { t.reset(g); }, py::arg("initial"))
+      .def("reset", [](T& t, const KanayamaGains<S>& g) { t.reset(g); }, py::arg("initial"),
+           "Back to the given gains, the gradient zero.")
       .def(
           "step",
           [](T& t, const V3& e, const Mat32<S>& G, const Mat23<S>& D, S dt) { return t.step(e, G, D, dt); },
           py::arg("error"), py::arg("sensitivity"), py::arg("command_gain_sensitivity"), py::arg("dt"),
           "One adaptation step; returns the Status.")
-      .def_property_readonly("gains", &T::gains)
-      .def_property_readonly("gain_vector", &T::gain_vector)
-      .def_property_readonly("last_gradient", &T::last_gradient)
-      .def_property_readonly("params", &T::params);
+      .def_property_readonly("gains", &T::gains, "The current KanayamaGains.")
+      .def_property_readonly("gain_vector", &T::gain_vector, "The current gains as [K_x, K_y, K_theta].")
+      .def_property_readonly("last_gradient", &T::last_gradient, "dJ/d(gains) of the last valid step (before normalisation).")
+      .def_property_readonly("params", &T::params, "The GainTunerParams it was built with.");
 
   m.def("kinematic_sensitivity", [](S period) { return kinematic_sensitivity<S>(period); }, py::arg("period"),
         "G = T_e dq/dv_c under perfect velocity tracking over one period (3x2).");
@@ -291,13 +293,13 @@ void bind_controllers(py::module_& m) {
                  "of `robot` (its com_height, caster_offset, friction_coefficient).")
       .def(py::init([](bool enabled, const RobotParams<S>& robot) { return PL{enabled, robot}; }),
            py::arg("enabled") = false, py::arg_v("robot", RobotParams<S>{}, "RobotParams()"))
-      .def_readwrite("enabled", &PL::enabled)
+      .def_readwrite("enabled", &PL::enabled, "whether the limits apply (off by default)")
       .def_readwrite("robot", &PL::robot, "the nominal robot the limits are computed for")
-      .def("validate", [](const PL& p) { check(p.validate()); });
+      .def("validate", [](const PL& p) { check(p.validate()); }, kValidateDoc);
   using TL = TractionLimits<S>;
   py::class_<TorqueSumRange<S>>(m, "TorqueSumRange", "An interval [lo, hi] of tau_R + tau_L [N m].")
-      .def_readonly("lo", &TorqueSumRange<S>::lo)
-      .def_readonly("hi", &TorqueSumRange<S>::hi)
+      .def_readonly("lo", &TorqueSumRange<S>::lo, "the lowest tau_R + tau_L [N m]")
+      .def_readonly("hi", &TorqueSumRange<S>::hi, "the highest tau_R + tau_L [N m]")
       .def("__repr__", [](const TorqueSumRange<S>& r) {
         return "TorqueSumRange(lo=" + repr_number(r.lo) + ", hi=" + repr_number(r.hi) + ")";
       });
@@ -332,12 +334,12 @@ void bind_controllers(py::module_& m) {
            py::arg_v("gains", KanayamaGains<S>{}, "KanayamaGains()"), py::arg_v("limits", VelocityLimits<S>{}, "VelocityLimits()"),
            py::arg_v("wheel_pd", WheelPdParams<S>{}, "WheelPdParams()"), py::arg_v("geometry", WheelGeometry<S>{}, "WheelGeometry()"),
            py::arg_v("physical", PL{}, "PhysicalLimits()"))
-      .def_readwrite("gains", &BP::gains)
-      .def_readwrite("limits", &BP::limits)
-      .def_readwrite("wheel_pd", &BP::wheel_pd)
-      .def_readwrite("geometry", &BP::geometry)
+      .def_readwrite("gains", &BP::gains, "KanayamaGains")
+      .def_readwrite("limits", &BP::limits, "VelocityLimits of the command")
+      .def_readwrite("wheel_pd", &BP::wheel_pd, "WheelPdParams of the wheel-velocity loop")
+      .def_readwrite("geometry", &BP::geometry, "the controller's nominal WheelGeometry (R, L) for inverse kinematics")
       .def_readwrite("physical", &BP::physical, "PhysicalLimits: the traction and tipping limits, when enabled")
-      .def("validate", [](const BP& p) { check(p.validate()); });
+      .def("validate", [](const BP& p) { check(p.validate()); }, kValidateDoc);
 
   using CS = StepResult<ControlOutput<S>>;
   py::class_<CS>(m, "ControlOutput", "What a controller reports each period, and its status.")
@@ -347,7 +349,7 @@ void bind_controllers(py::module_& m) {
       .def_property_readonly("gains", [](const CS& s) { return s.out.gains; }, "[K_x, K_y, K_theta] used")
       .def_property_readonly("velocity_error", [](const CS& s) { return s.out.velocity_error; },
                              "[v_c - v, omega_c - omega]")
-      .def_readonly("status", &CS::status)
+      .def_readonly("status", &CS::status, "Status of the step (bit flags; is_fault(status) for the safe fallback)")
       .def("__repr__", [](const CS& s) {
         return "ControlOutput(torque=[" + repr_number(s.out.torque[0]) + ", " + repr_number(s.out.torque[1]) +
                "], status=" + std::to_string(unsigned(s.status)) + ")";
@@ -367,7 +369,7 @@ void bind_controllers(py::module_& m) {
           py::arg("ref"), py::arg("measured_state"), py::arg("dt"),
           "One control period: the reference sample, the measured [x, y, theta, v, omega] and dt [s] in.")
       .def("reset", &C::reset, py::arg("measured_state"), "Back to the configured initial condition.")
-      .def_property_readonly("name", [](const C& c) { return std::string(c.name()); })
+      .def_property_readonly("name", [](const C& c) { return std::string(c.name()); }, "The controller type (\"fixed\", \"adaptive-exact\", ...).")
       .def("__repr__", [](const C& c) { return std::string("<Controller '") + c.name() + "'>"; });
 
   py::class_<FixedGainController<S>, C>(m, "FixedGainController", "Back-stepping with constant gains (\"fixed\").")
@@ -375,7 +377,7 @@ void bind_controllers(py::module_& m) {
 }
 
 void bind_metrics(py::module_& m) {
-  py::class_<Metrics> mc(m, "Metrics", "The metrics of one run (MATH.md 'Metrics'); NaN reach time: never settled.");
+  py::class_<Metrics> mc(m, "Metrics", "The metrics of one run (docs/theory.md section 12); NaN reach time: never settled.");
   mc.def(py::init<>());
 #define BACKSTEP_METRIC(field, doc) mc.def_readonly(#field, &Metrics::field, doc)
   BACKSTEP_METRIC(duration, "[s]");
@@ -410,8 +412,10 @@ void bind_metrics(py::module_& m) {
             a.add({t, error[0], error[1], error[2], velocity[0], velocity[1], omega_c, torque[0], torque[1], saturated});
           },
           py::arg("t"), py::arg("error"), py::arg("velocity"), py::arg("omega_c"), py::arg("torque"),
-          py::arg("saturated") = false)
-      .def("result", &A::result);
+          py::arg("saturated") = false,
+          "Add one period: t [s], the error [e_x, e_y, e_theta], the measured [v, omega], omega_c, the torques "
+          "[tau_R, tau_L] and whether a torque saturated.")
+      .def("result", &A::result, "The Metrics of the periods added so far.");
 }
 
 }  // namespace

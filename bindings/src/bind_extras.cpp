@@ -32,11 +32,11 @@ void bind_sigmoid_net(py::module_& m) {
            }),
            py::arg("learning_rate") = d.learning_rate, py::arg("momentum") = d.momentum,
            py::arg("weight_decay") = d.weight_decay, py::arg("gradient_clip") = d.gradient_clip)
-      .def_readwrite("learning_rate", &O::learning_rate)
-      .def_readwrite("momentum", &O::momentum)
-      .def_readwrite("weight_decay", &O::weight_decay)
+      .def_readwrite("learning_rate", &O::learning_rate, "eta > 0, the SGD step")
+      .def_readwrite("momentum", &O::momentum, "beta in [0, 1)")
+      .def_readwrite("weight_decay", &O::weight_decay, "lambda >= 0, L2 on the weights (not the biases)")
       .def_readwrite("gradient_clip", &O::gradient_clip, "max gradient norm; 0 = off")
-      .def("validate", [](const O& o) { check(o.validate()); });
+      .def("validate", [](const O& o) { check(o.validate()); }, kValidateDoc);
 
   // The network the adaptive-nn controller's direct model uses.
   using N = typename DirectModel<S>::Net;
@@ -51,11 +51,12 @@ void bind_sigmoid_net(py::module_& m) {
            "Deterministic uniform weights in [-scale, scale) (0: Xavier-like 1/sqrt(fan_in)).")
       .def_property("V", &N::V, &N::set_V, "hidden layer, hidden x (inputs + 1), bias first")
       .def_property("W", &N::W, &N::set_W, "output layer, outputs x (hidden + 1), bias first")
-      .def_property("train_options", &N::train_options, &N::set_train_options)
+      .def_property("train_options", &N::train_options, &N::set_train_options, "the TrainOptions in use (validated when set)")
       .def("forward", &N::forward, py::arg("x"), "One forward pass; returns the Status (read `output` after).")
-      .def_property_readonly("output", &N::output)
-      .def_property_readonly("hidden", [](const N& n) { return typename N::HiddenVector(n.hidden()); })
-      .def_property_readonly("has_forward", &N::has_forward)
+      .def_property_readonly("output", &N::output, "y of the last forward()")
+      .def_property_readonly(
+          "hidden", [](const N& n) { return typename N::HiddenVector(n.hidden()); }, "sigma of the last forward()")
+      .def_property_readonly("has_forward", &N::has_forward, "True when the activations belong to the current weights (a forward() since the last change)")
       .def(
           "jacobian",
           [](const N& n) {
@@ -71,7 +72,7 @@ void bind_sigmoid_net(py::module_& m) {
       .def(
           "train", [](N& n, const typename N::Output& target, S learning_rate) { return n.train(target, learning_rate); },
           py::arg("target"), py::arg("learning_rate"))
-      .def_property_readonly("last_step_clipped", &N::last_step_clipped)
+      .def_property_readonly("last_step_clipped", &N::last_step_clipped, "True if the last training step's gradient was clipped")
       .def(
           "to_text", [](const N& n) { return to_text(n); }, "The weights in the text format `backstep identify` writes.")
       .def(
@@ -85,14 +86,14 @@ void bind_sigmoid_net(py::module_& m) {
   using P = DirectModelParams<S>;
   py::class_<P>(m, "DirectModelParams", "The direct-model network of adaptive-nn (controller.direct_model).")
       .def(py::init<>())
-      .def_readwrite("seed", &P::seed)
-      .def_readwrite("init_scale", &P::init_scale)
-      .def_readwrite("training", &P::training)
+      .def_readwrite("seed", &P::seed, "of the weight initialisation")
+      .def_readwrite("init_scale", &P::init_scale, "uniform +-scale; 0 = Xavier-like 1/sqrt(fan_in)")
+      .def_readwrite("training", &P::training, "TrainOptions of the online SGD")
       .def_readwrite("speed_scale", &P::speed_scale, "v_s [m/s]")
       .def_readwrite("turn_scale", &P::turn_scale, "omega_s [rad/s]")
-      .def_readwrite("online", &P::online)
-      .def_readwrite("warmup_periods", &P::warmup_periods)
-      .def("validate", [](const P& p) { check(p.validate()); });
+      .def_readwrite("online", &P::online, "train every period (off: a frozen, pre-trained model)")
+      .def_readwrite("warmup_periods", &P::warmup_periods, "periods before its Jacobian is used (the tuner holds the gains until then)")
+      .def("validate", [](const P& p) { check(p.validate()); }, kValidateDoc);
 }
 
 }  // namespace

@@ -81,7 +81,7 @@ void bind_kinematics(py::module_& m) {
 
 void bind_robot(py::module_& m) {
   using R = RobotParams<S>;
-  py::class_<R>(m, "RobotParams", "Physical parameters of the robot (MATH.md defaults), SI units.")
+  py::class_<R>(m, "RobotParams", "Physical parameters of the robot (the default robot of config/robot.yaml), SI units.")
       .def(py::init([](py::kwargs kw) {
         R r;
         py::object self = py::cast(r);
@@ -130,7 +130,7 @@ void bind_robot(py::module_& m) {
            }),
            py::arg("viscous") = 0.0)
       .def_readwrite("viscous", &WheelFriction<S>::viscous, "b_w [N m s/rad]")
-      .def("validate", [](const WheelFriction<S>& f) { check(f.validate()); })
+      .def("validate", [](const WheelFriction<S>& f) { check(f.validate()); }, kValidateDoc)
       .def("__repr__",
            [](const WheelFriction<S>& f) { return "WheelFriction(viscous=" + repr_number(f.viscous) + ")"; });
 }
@@ -200,10 +200,10 @@ void bind_dynamics(py::module_& m) {
           "acceleration", [](const D& d, const V2& eta, const V2& torque) { return d.acceleration(eta, torque); },
           py::arg("body_velocity"), py::arg("wheel_torque"),
            "[v_dot, omega_dot] for body velocity [v, omega] and net wheel torque [tau_R, tau_L].")
-      .def_property_readonly("robot", &D::params)
-      .def_property_readonly("friction", &D::friction)
+      .def_property_readonly("robot", &D::params, "The RobotParams it was built for.")
+      .def_property_readonly("friction", &D::friction, "The WheelFriction it was built with.")
       .def("mass_matrix", &D::mass_matrix, "M_bar = S^T M S (diagonal: M_v, M_omega).")
-      .def("mass_matrix_inverse", &D::mass_matrix_inverse)
+      .def("mass_matrix_inverse", &D::mass_matrix_inverse, "The inverse of the reduced mass matrix M-bar.")
       .def("coriolis_factor", &D::coriolis_factor, "N: the velocity term is omega N eta.")
       .def("input_matrix", &D::input_matrix, "B_bar = S^T B.")
       .def("friction_matrix", &D::friction_matrix, "F_bar.");
@@ -235,7 +235,7 @@ void bind_plant(py::module_& m) {
       .def(
           "noise_at", [](const Dist& d, std::uint64_t k) { return d.noise_at(k); }, py::arg("period"),
           "The torque noise held over control period k [N m].")
-      .def("validate", [](const Dist& d) { check(d.validate()); });
+      .def("validate", [](const Dist& d) { check(d.validate()); }, kValidateDoc);
 
   using Act = ActuatorParams<S>;
   py::class_<Act>(m, "ActuatorParams",
@@ -253,8 +253,8 @@ void bind_plant(py::module_& m) {
       .def_readwrite("no_load_speed", &Act::no_load_speed, "wheel speed [rad/s] at which the driving torque is 0")
       .def("limit", &Act::limit, py::arg("torque"), py::arg("wheel_speed"),
            "The torque a motor turning at wheel_speed delivers when asked for torque [N m].")
-      .def("active", &Act::active)
-      .def("validate", [](const Act& a) { check(a.validate()); });
+      .def("active", &Act::active, "True when the lag or the torque-speed limit is on.")
+      .def("validate", [](const Act& a) { check(a.validate()); }, kValidateDoc);
 
   using PP = PlantParams<S>;
   py::class_<PP>(m, "PlantParams", "Everything that defines the simulated robot.")
@@ -266,11 +266,11 @@ void bind_plant(py::module_& m) {
            }),
            py::arg_v("robot", RobotParams<S>{}, "RobotParams()"), py::arg_v("friction", WheelFriction<S>{}, "WheelFriction()"),
            py::arg_v("disturbance", Dist{}, "TorqueDisturbance()"), py::arg_v("actuator", Act{}, "ActuatorParams()"))
-      .def_readwrite("robot", &PP::robot)
-      .def_readwrite("friction", &PP::friction)
-      .def_readwrite("disturbance", &PP::disturbance)
-      .def_readwrite("actuator", &PP::actuator)
-      .def("validate", [](const PP& p) { check(p.validate()); });
+      .def_readwrite("robot", &PP::robot, "the physical RobotParams")
+      .def_readwrite("friction", &PP::friction, "WheelFriction on the wheels")
+      .def_readwrite("disturbance", &PP::disturbance, "TorqueDisturbance on the wheels")
+      .def_readwrite("actuator", &PP::actuator, "the motors: ActuatorParams")
+      .def("validate", [](const PP& p) { check(p.validate()); }, kValidateDoc);
 
   using P = Plant<S>;
   py::class_<P>(m, "Plant",
@@ -311,8 +311,9 @@ void bind_plant(py::module_& m) {
           "One period with the motors' lag state carried (ActuatorParams) and the torque noise of period "
           "round(t / dt): a dict of state, lagged_torque (at t + dt), applied_torque (at t), wheel_angle_change "
           "[rad] and status.")
-      .def_property_readonly("params", &P::params)
-      .def_property_readonly("dynamics", &P::dynamics, py::return_value_policy::reference_internal);
+      .def_property_readonly("params", &P::params, "The PlantParams it was built with.")
+      .def_property_readonly("dynamics", &P::dynamics, py::return_value_policy::reference_internal,
+                             "The ReducedDynamics it integrates.");
 }
 
 }  // namespace

@@ -66,7 +66,7 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("k4", &CT::k4, "K4 = diag(k4_v, k4_omega) [1/s], the velocity error's decay rates")
       .def_readwrite("model_viscous_friction", &CT::model_viscous_friction,
                      "viscous wheel friction b_w the model assumes [N m s/rad]; 0 = none")
-      .def("validate", [](const CT& p) { check(p.validate()); });
+      .def("validate", [](const CT& p) { check(p.validate()); }, kValidateDoc);
 
   using FL = FierroLewisTuning<S>;
   py::class_<FL>(m, "FierroLewisTuning", "Learning rates and bounds of the network's tuning law.")
@@ -76,14 +76,14 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("kappa", &FL::kappa, "e-modification [s/rad]")
       .def_readwrite("w_max", &FL::w_max, "projection bound ||W||_F [N m]")
       .def_readwrite("v_max", &FL::v_max, "projection bound ||V||_F [-]")
-      .def("validate", [](const FL& p) { check(p.validate()); });
+      .def("validate", [](const FL& p) { check(p.validate()); }, kValidateDoc);
 
   using NT = NnComputedTorqueLoop<S>;
   py::class_<NT>(m, "NnComputedTorqueLoop",
                  "Network, tuning law and wheel gain of nn-computed-torque (controller.nn_computed_torque).")
       .def(py::init<>())
       .def_readwrite("k4", &NT::k4, "K_w = diag(k_R, k_L) [N m s/rad] on the wheel-speed error")
-      .def_readwrite("tuning", &NT::tuning)
+      .def_readwrite("tuning", &NT::tuning, "FierroLewisTuning: F, G, kappa and the projection bounds")
       .def_readwrite("k_z", &NT::k_z, "K_z [N m s/rad] of the robust term")
       .def_readwrite("z_m", &NT::z_m, "Z_M [-] of the robust term")
       .def_readwrite("speed_scale", &NT::speed_scale, "v_s [m/s]")
@@ -93,7 +93,7 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("seed", &NT::seed, "V's initialisation")
       .def_readwrite("init_scale", &NT::init_scale, "V uniform +-init_scale; 0 = 1/sqrt(6)")
       .def_readwrite("learn_when_saturated", &NT::learn_when_saturated, "tune also while a torque saturates")
-      .def("validate", [](const NT& p) { check(p.validate()); });
+      .def("validate", [](const NT& p) { check(p.validate()); }, kValidateDoc);
 
   using EX = ExcitationParams<S>;
   py::class_<EX>(m, "ExcitationParams",
@@ -104,10 +104,10 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
       .def_readwrite("turn_amplitude", &EX::turn_amplitude, "fraction of the model's turn scale")
       .def_readwrite("hold_min", &EX::hold_min, "[s]")
       .def_readwrite("hold_max", &EX::hold_max, "[s]")
-      .def_readwrite("seed", &EX::seed)
+      .def_readwrite("seed", &EX::seed, "of the random commands and the shuffle")
       .def_readwrite("epochs", &EX::epochs, "passes of SGD over the shuffled data")
       .def_readwrite("learning_rate", &EX::learning_rate, "offline SGD step")
-      .def("validate", [](const EX& p) { check(p.validate()); });
+      .def("validate", [](const EX& p) { check(p.validate()); }, kValidateDoc);
 
   using LC = LatencyCompensation<S>;
   py::class_<LC>(m, "LatencyCompensation",
@@ -120,7 +120,7 @@ void bind_controller_sections(py::module_& m, py::class_<CC>& cc) {
            }),
            py::arg("delay") = 0.0)
       .def_readwrite("delay", &LC::delay, "[s]; 0 = off")
-      .def("validate", [](const LC& p) { check(p.validate()); });
+      .def("validate", [](const LC& p) { check(p.validate()); }, kValidateDoc);
 
   cc.def_readwrite("computed_torque", &CC::computed_torque, "K4 and nominal friction of computed-torque")
       .def_readwrite("nn_computed_torque", &CC::nn_computed_torque, "network, tuning law and K_w of nn-computed-torque")
@@ -164,7 +164,7 @@ void bind_config(py::module_& m) {
                        {"waypoints", TC::Type::waypoints}});
   using Points = Eigen::Matrix<S, Eigen::Dynamic, 3, Eigen::RowMajor>;
   tc.def(py::init<>())
-      .def_readwrite("type", &TC::type)
+      .def_readwrite("type", &TC::type, "TrajectoryType: which shape, and so which fields apply")
       .def_readwrite("start", &TC::start, "[m] start point (linear, sinusoidal)")
       .def_readwrite("heading", &TC::heading, "[rad] (linear)")
       .def_readwrite("speed", &TC::speed, "[m/s] (linear, rectangular, circular)")
@@ -214,10 +214,10 @@ void bind_config(py::module_& m) {
       .def_readwrite("delay", &SP::delay, "[s], a whole number of control periods")
       .def_readwrite("dropout", &SP::dropout, "probability per period that a measurement is lost")
       .def_readwrite("blackout", &SP::blackout, "[t_start, t_end) [s] of lost measurements; [inf, inf] = none")
-      .def_readwrite("seed", &SP::seed)
+      .def_readwrite("seed", &SP::seed, "of the noise and the dropouts")
       .def_readwrite("odometry_geometry", &SP::odometry_geometry, "R, L the odometry integrates with")
       .def("ideal", &SP::ideal, "True when the controller sees the true state.")
-      .def("validate", [](const SP& p, S period) { check(p.validate(period)); }, py::arg("control_period"));
+      .def("validate", [](const SP& p, S period) { check(p.validate(period)); }, py::arg("control_period"), "Raise ValueError naming the key if a setting is out of range (the delay must be a whole number of control periods).");
   py::class_<SensorModel<S>>(m, "SensorModel", "The measurement chain of a SensorParams, one period at a time.")
       .def(py::init<const SP&, S>(), py::arg("params"), py::arg("control_period"))
       .def("reset", &SensorModel<S>::reset, py::arg("truth"), "Start over at the true state at t = 0.")
@@ -231,20 +231,20 @@ void bind_config(py::module_& m) {
                  "A whole scenario, as a YAML file describes it. Fields are editable; build one with "
                  "load_scenario(path), paper_scenario(name) or ScenarioConfig().")
       .def(py::init<>())
-      .def_readwrite("name", &SC::name)
+      .def_readwrite("name", &SC::name, "the scenario's name (defaults to the file's stem)")
       .def_readwrite("duration", &SC::duration, "[s]")
       .def_readwrite("initial_pose", &SC::initial_pose, "[x m, y m, theta rad]")
       .def_readwrite("initial_velocity", &SC::initial_velocity, "[v m/s, omega rad/s]")
       .def_readwrite("control_period", &SC::control_period, "T [s]")
       .def_readwrite("substeps", &SC::substeps, "RK4 steps of the plant per control period")
-      .def_readwrite("trajectory", &SC::trajectory)
+      .def_readwrite("trajectory", &SC::trajectory, "the reference: a TrajectoryConfig")
       .def_readwrite("robot", &SC::robot, "the controller's nominal model")
       .def_readwrite("plant", &SC::plant, "the simulated robot (model uncertainty: differs from robot)")
-      .def_readwrite("controller", &SC::controller)
+      .def_readwrite("controller", &SC::controller, "which controller and its settings: a ControllerConfig")
       .def_readwrite("sensors", &SC::sensors, "what the controller sees (SensorParams)")
       .def("periods", [](const SC& s) { return s.simulation_params<S>().periods(); },
            "Control periods the run has (rows of its log).")
-      .def("copy", [](const SC& s) { return SC(s); })
+      .def("copy", [](const SC& s) { return SC(s); }, "An independent copy (to change without touching this one).")
       .def("__copy__", [](const SC& s) { return SC(s); })
       .def("__deepcopy__", [](const SC& s, py::dict) { return SC(s); }, py::arg("memo"))
       .def("__repr__", [](const SC& s) {
@@ -253,8 +253,8 @@ void bind_config(py::module_& m) {
       });
 
   m.def("paper_scenario", &paper_scenario, py::arg("name"),
-        "One of the paper's four scenarios with MATH.md's defaults (linear, sinusoidal, rectangular, circular).");
-  m.def("paper_scenario_names", &paper_scenario_names);
+        "One of the paper's four scenarios with the library's defaults (linear, sinusoidal, rectangular, circular).");
+  m.def("paper_scenario_names", &paper_scenario_names, "The paper's four scenarios: linear, sinusoidal, rectangular, circular.");
   m.def("controller_types", &controller_types, "The controller names the library knows.");
   m.def("make_controller", &make_controller<S>, py::arg("scenario"), py::arg("type") = "",
         "The controller `type` (default: the scenario's controller.type) built for this scenario.");
@@ -280,17 +280,17 @@ void bind_config(py::module_& m) {
 
   using KI = io::KeyInfo;
   py::class_<KI>(m, "KeyInfo", "One scenario key: path, type, unit, default, range, where it applies, meaning.")
-      .def_readonly("path", &KI::path)
-      .def_readonly("type", &KI::type)
-      .def_readonly("unit", &KI::unit)
-      .def_readonly("default_value", &KI::default_value)
-      .def_readonly("range", &KI::range)
-      .def_readonly("applies_to", &KI::applies_to)
-      .def_readonly("description", &KI::description)
-      .def_readonly("required", &KI::required)
+      .def_readonly("path", &KI::path, "dotted path, e.g. \"controller.gains.k_y\"")
+      .def_readonly("type", &KI::type, "e.g. \"number\", \"list of 3 numbers\", \"linear|cubic\"")
+      .def_readonly("unit", &KI::unit, "SI unit, empty if dimensionless")
+      .def_readonly("default_value", &KI::default_value, "as YAML would write it, or a description")
+      .def_readonly("range", &KI::range, "e.g. \"> 0\", empty if any finite value")
+      .def_readonly("applies_to", &KI::applies_to, "e.g. \"trajectory.type: circular\", empty if always")
+      .def_readonly("description", &KI::description, "what the key sets")
+      .def_readonly("required", &KI::required, "whether a scenario must give it")
       .def("__repr__", [](const KI& k) { return "<KeyInfo " + k.path + " [" + k.unit + "]>"; });
   m.def("scenario_keys", &io::scenario_keys, "Every key a scenario file may hold.");
-  m.def("format_key_table", &io::format_key_table, py::arg("markdown") = false);
+  m.def("format_key_table", &io::format_key_table, py::arg("markdown") = false, "The key table as aligned text, or as Markdown (config/README.md's table).");
 }
 
 void bind_log_layout(py::module_& m) {

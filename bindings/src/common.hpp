@@ -30,6 +30,10 @@ namespace backstep::python {
 
 namespace py = pybind11;
 
+/// The docstring of every parameter struct's validate().
+inline constexpr const char* kValidateDoc =
+    "Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.";
+
 /// A C++ enum as a Python enum: a real `enum.Enum` / `enum.IntFlag` with
 /// pybind11 >= 3, a pybind11 enum (arithmetic for flags) before that.
 template <class E>

@@ -69,16 +69,23 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
       .def("step", [](H& h) { return h.run->simulation().step(); }, "One control period; returns its Status.")
       .def("reset", [](H& h) { h.run->simulation().reset(); },
            "Back to t = 0; the log is cleared in place (views taken earlier see the new run).")
-      .def_property_readonly("done", [](const H& h) { return h.run->simulation().done(); })
-      .def_property_readonly("faults", [](const H& h) { return h.run->simulation().faults(); })
-      .def_property_readonly("periods", [](const H& h) { return h.run->simulation().params().periods(); })
-      .def_property_readonly("rows", [](const H& h) { return h.run->simulation().log().size(); })
+      .def_property_readonly("done", [](const H& h) { return h.run->simulation().done(); },
+                             "True when every period has run")
+      .def_property_readonly("faults", [](const H& h) { return h.run->simulation().faults(); },
+                             "periods whose controller step faulted so far")
+      .def_property_readonly("periods", [](const H& h) { return h.run->simulation().params().periods(); },
+                             "the number of control periods of the whole run")
+      .def_property_readonly("rows", [](const H& h) { return h.run->simulation().log().size(); },
+                             "rows logged so far (periods run)")
       .def_property_readonly("state", [](const H& h) { return Vec5<Scalar>(h.run->simulation().state()); },
                              "[x, y, theta, v, omega] now")
       .def_property_readonly("config", [](const H& h) { return h.config; }, "A copy of the scenario it was built from.")
-      .def_property_readonly("scenario", [](const H& h) { return h.config.name; })
-      .def_property_readonly("controller", [](const H& h) { return h.controller; })
-      .def_property_readonly("scalar", [scalar_name](const H&) { return scalar_name; })
+      .def_property_readonly("scenario", [](const H& h) { return h.config.name; },
+                             "the scenario's name")
+      .def_property_readonly("controller", [](const H& h) { return h.controller; },
+                             "the controller type it runs")
+      .def_property_readonly("scalar", [scalar_name](const H&) { return scalar_name; },
+                             "\"double\" or \"float\"")
       .def_property_readonly("log", &log_view<Scalar>,
                              "The log so far: a read-only (rows x 31) array viewing the run's buffer, columns "
                              "log_column_names.")

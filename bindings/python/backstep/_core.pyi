@@ -76,7 +76,7 @@ class WheelGeometry:
         ...
 class RobotParams:
     """
-    Physical parameters of the robot (MATH.md defaults), SI units.
+    Physical parameters of the robot (the default robot of config/robot.yaml), SI units.
     """
     def __init__(self, **kwargs) -> None:
         """
@@ -197,7 +197,9 @@ class WheelFriction:
     def __repr__(self) -> str:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def viscous(self) -> float:
         """
@@ -233,13 +235,19 @@ class ReducedDynamics:
         M_bar = S^T M S (diagonal: M_v, M_omega).
         """
     def mass_matrix_inverse(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
-        ...
+        """
+        The inverse of the reduced mass matrix M-bar.
+        """
     @property
     def friction(self) -> WheelFriction:
-        ...
+        """
+        The WheelFriction it was built with.
+        """
     @property
     def robot(self) -> RobotParams:
-        ...
+        """
+        The RobotParams it was built for.
+        """
 class TorqueDisturbance:
     """
     Bounded additive torque per wheel: bias + amplitude sin(2 pi f t + phase), [right, left].
@@ -255,7 +263,9 @@ class TorqueDisturbance:
         The torque noise held over control period k [N m].
         """
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -341,7 +351,9 @@ class ActuatorParams:
         The torque a motor turning at wheel_speed delivers when asked for torque [N m].
         """
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def no_load_speed(self) -> float:
         """
@@ -371,12 +383,35 @@ class PlantParams:
     Everything that defines the simulated robot.
     """
     actuator: ActuatorParams
-    disturbance: TorqueDisturbance
-    friction: WheelFriction
-    robot: RobotParams
     def __init__(self, robot: RobotParams = ..., friction: WheelFriction = ..., disturbance: TorqueDisturbance = ..., actuator: ActuatorParams = ...) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def disturbance(self) -> TorqueDisturbance:
+        """
+        TorqueDisturbance on the wheels
+        """
+    @disturbance.setter
+    def disturbance(self, arg0: TorqueDisturbance) -> None:
+        ...
+    @property
+    def friction(self) -> WheelFriction:
+        """
+        WheelFriction on the wheels
+        """
+    @friction.setter
+    def friction(self, arg0: WheelFriction) -> None:
+        ...
+    @property
+    def robot(self) -> RobotParams:
+        """
+        the physical RobotParams
+        """
+    @robot.setter
+    def robot(self, arg0: RobotParams) -> None:
         ...
 class Plant:
     """
@@ -398,10 +433,14 @@ class Plant:
         """
     @property
     def dynamics(self) -> ReducedDynamics:
-        ...
+        """
+        The ReducedDynamics it integrates.
+        """
     @property
     def params(self) -> PlantParams:
-        ...
+        """
+        The PlantParams it was built with.
+        """
 class ReferenceSample:
     """
     One sample of a reference: pose q_r, v_r, omega_r and their rates.
@@ -504,7 +543,9 @@ class WaypointTrajectory(Trajectory):
         """
     @property
     def end_time(self) -> float:
-        ...
+        """
+        The last waypoint's time [s].
+        """
     @property
     def points(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
         """
@@ -512,39 +553,51 @@ class WaypointTrajectory(Trajectory):
         """
     @property
     def start_time(self) -> float:
-        ...
+        """
+        The first waypoint's time [s].
+        """
 class KanayamaGains:
     """
     Kanayama's gains K_x [1/s], K_y [1/m^2], K_theta [1/m].
     """
     @staticmethod
     def from_vector(k: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> KanayamaGains:
-        ...
+        """
+        The gains from [K_x, K_y, K_theta].
+        """
     def __init__(self, k_x: typing.SupportsFloat | typing.SupportsIndex = 1.0, k_y: typing.SupportsFloat | typing.SupportsIndex = 55.0, k_theta: typing.SupportsFloat | typing.SupportsIndex = 15.0) -> None:
         ...
     def __repr__(self) -> str:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     def vector(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         """
         [K_x, K_y, K_theta]
         """
     @property
     def k_theta(self) -> float:
-        ...
+        """
+        K_theta [1/m]
+        """
     @k_theta.setter
     def k_theta(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_x(self) -> float:
-        ...
+        """
+        K_x [1/s]
+        """
     @k_x.setter
     def k_x(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_y(self) -> float:
-        ...
+        """
+        K_y [1/m^2]
+        """
     @k_y.setter
     def k_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
@@ -555,7 +608,9 @@ class VelocityLimits:
     def __init__(self, v_max: typing.SupportsFloat | typing.SupportsIndex = 1.5, omega_max: typing.SupportsFloat | typing.SupportsIndex = 4.0, accel_max: typing.SupportsFloat | typing.SupportsIndex = 5.0, alpha_max: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def accel_max(self) -> float:
         """
@@ -609,7 +664,9 @@ class KanayamaOutput:
         """
     @property
     def status(self) -> Status:
-        ...
+        """
+        Status of the step (bit flags; is_fault(status) for the safe fallback)
+        """
     @property
     def unlimited(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -631,10 +688,14 @@ class KanayamaController:
         """
     @property
     def last_command(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
+        """
+        The last command [v_c, omega_c], from which the acceleration limit works.
+        """
     @property
     def limits(self) -> VelocityLimits:
-        ...
+        """
+        The VelocityLimits it was built with.
+        """
 class WheelPdParams:
     """
     The PD wheel-speed loop: tau = K_P e_c + K_D de_c/dt, saturated.
@@ -642,7 +703,9 @@ class WheelPdParams:
     def __init__(self, kp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [5, 5], kd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.02, 0.02], derivative_filter: typing.SupportsFloat | typing.SupportsIndex = 0.02, torque_max: typing.SupportsFloat | typing.SupportsIndex = 10.0, curvature_keeping: bool = True) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def curvature_keeping(self) -> bool:
         """
@@ -699,7 +762,9 @@ class WheelPdOutput:
         """
     @property
     def status(self) -> Status:
-        ...
+        """
+        Status of the step (bit flags; is_fault(status) for the safe fallback)
+        """
     @property
     def torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -712,12 +777,18 @@ class WheelPd:
     def __init__(self, params: WheelPdParams = ...) -> None:
         ...
     def reset(self) -> None:
-        ...
+        """
+        Forget the derivative history (the next step's de_c/dt is zero).
+        """
     def step(self, wheel_speed_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], wheel_speed: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> WheelPdOutput:
-        ...
+        """
+        One period: the torques for the wheel-speed command and the measured wheel speeds [rad/s].
+        """
     @property
     def params(self) -> WheelPdParams:
-        ...
+        """
+        The WheelPdParams it was built with.
+        """
 class GradientForm(enum.Enum):
     """
     Which gradient the gain tuner follows.
@@ -731,11 +802,12 @@ class GainTunerParams:
     """
     Online gradient-descent tuning of Kanayama's gains (controller.adaptive).
     """
-    gradient: GradientForm
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def adapt(self) -> typing.Annotated[numpy.typing.NDArray[numpy.bool], "[3, 1]"]:
         """
@@ -761,20 +833,34 @@ class GainTunerParams:
     def dead_zone(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
         ...
     @property
-    def gradient_scale(self) -> float:
+    def gradient(self) -> GradientForm:
+        """
+        GradientForm: paper or full (with the dT_e/dtheta term; the default)
+        """
+    @gradient.setter
+    def gradient(self, arg0: GradientForm) -> None:
         ...
+    @property
+    def gradient_scale(self) -> float:
+        """
+        g0: gradients much larger are scaled towards a step of eta g0; 0 = off
+        """
     @gradient_scale.setter
     def gradient_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_max(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        upper bounds of the projection
+        """
     @k_max.setter
     def k_max(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
     def k_min(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        lower bounds of the projection (> 0)
+        """
     @k_min.setter
     def k_min(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
@@ -809,23 +895,33 @@ class GainTuner:
     def __init__(self, params: GainTunerParams = ..., initial: KanayamaGains = ...) -> None:
         ...
     def reset(self, initial: KanayamaGains) -> None:
-        ...
+        """
+        Back to the given gains, the gradient zero.
+        """
     def step(self, error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], sensitivity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 2]"], command_gain_sensitivity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 3]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> Status:
         """
         One adaptation step; returns the Status.
         """
     @property
     def gain_vector(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        The current gains as [K_x, K_y, K_theta].
+        """
     @property
     def gains(self) -> KanayamaGains:
-        ...
+        """
+        The current KanayamaGains.
+        """
     @property
     def last_gradient(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        dJ/d(gains) of the last valid step (before normalisation).
+        """
     @property
     def params(self) -> GainTunerParams:
-        ...
+        """
+        The GainTunerParams it was built with.
+        """
 class PhysicalLimits:
     """
     controller.limits.physical: clip the summed torque and dv_c/dt to the traction and tipping limits of `robot` (its com_height, caster_offset, friction_coefficient).
@@ -834,7 +930,9 @@ class PhysicalLimits:
     def __init__(self, enabled: bool = False, robot: RobotParams = ...) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def robot(self) -> RobotParams:
         """
@@ -877,13 +975,35 @@ class BacksteppingParams:
     """
     Gains, limits, wheel PD and nominal geometry of a back-stepping controller.
     """
-    gains: KanayamaGains
-    geometry: WheelGeometry
-    limits: VelocityLimits
-    wheel_pd: WheelPdParams
     def __init__(self, gains: KanayamaGains = ..., limits: VelocityLimits = ..., wheel_pd: WheelPdParams = ..., geometry: WheelGeometry = ..., physical: PhysicalLimits = ...) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def gains(self) -> KanayamaGains:
+        """
+        KanayamaGains
+        """
+    @gains.setter
+    def gains(self, arg0: KanayamaGains) -> None:
+        ...
+    @property
+    def geometry(self) -> WheelGeometry:
+        """
+        the controller's nominal WheelGeometry (R, L) for inverse kinematics
+        """
+    @geometry.setter
+    def geometry(self, arg0: WheelGeometry) -> None:
+        ...
+    @property
+    def limits(self) -> VelocityLimits:
+        """
+        VelocityLimits of the command
+        """
+    @limits.setter
+    def limits(self, arg0: VelocityLimits) -> None:
         ...
     @property
     def physical(self) -> PhysicalLimits:
@@ -892,6 +1012,14 @@ class BacksteppingParams:
         """
     @physical.setter
     def physical(self, arg0: PhysicalLimits) -> None:
+        ...
+    @property
+    def wheel_pd(self) -> WheelPdParams:
+        """
+        WheelPdParams of the wheel-velocity loop
+        """
+    @wheel_pd.setter
+    def wheel_pd(self, arg0: WheelPdParams) -> None:
         ...
 class ControlOutput:
     """
@@ -916,7 +1044,9 @@ class ControlOutput:
         """
     @property
     def status(self) -> Status:
-        ...
+        """
+        Status of the step (bit flags; is_fault(status) for the safe fallback)
+        """
     @property
     def torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -943,7 +1073,9 @@ class Controller:
         """
     @property
     def name(self) -> str:
-        ...
+        """
+        The controller type ("fixed", "adaptive-exact", ...).
+        """
 class FixedGainController(Controller):
     """
     Back-stepping with constant gains ("fixed").
@@ -952,7 +1084,7 @@ class FixedGainController(Controller):
         ...
 class Metrics:
     """
-    The metrics of one run (MATH.md 'Metrics'); NaN reach time: never settled.
+    The metrics of one run (docs/theory.md section 12); NaN reach time: never settled.
     """
     def __init__(self) -> None:
         ...
@@ -1063,9 +1195,13 @@ class MetricsAccumulator:
     def __init__(self, period: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> None:
         ...
     def add(self, t: typing.SupportsFloat | typing.SupportsIndex, error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], omega_c: typing.SupportsFloat | typing.SupportsIndex, torque: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], saturated: bool = False) -> None:
-        ...
+        """
+        Add one period: t [s], the error [e_x, e_y, e_theta], the measured [v, omega], omega_c, the torques [tau_R, tau_L] and whether a torque saturated.
+        """
     def result(self) -> Metrics:
-        ...
+        """
+        The Metrics of the periods added so far.
+        """
 class TrainOptions:
     """
     SGD settings of a SigmoidNet.
@@ -1073,7 +1209,9 @@ class TrainOptions:
     def __init__(self, learning_rate: typing.SupportsFloat | typing.SupportsIndex = 0.01, momentum: typing.SupportsFloat | typing.SupportsIndex = 0.0, weight_decay: typing.SupportsFloat | typing.SupportsIndex = 0.0, gradient_clip: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def gradient_clip(self) -> float:
         """
@@ -1084,19 +1222,25 @@ class TrainOptions:
         ...
     @property
     def learning_rate(self) -> float:
-        ...
+        """
+        eta > 0, the SGD step
+        """
     @learning_rate.setter
     def learning_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def momentum(self) -> float:
-        ...
+        """
+        beta in [0, 1)
+        """
     @momentum.setter
     def momentum(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def weight_decay(self) -> float:
-        ...
+        """
+        lambda >= 0, L2 on the weights (not the biases)
+        """
     @weight_decay.setter
     def weight_decay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
@@ -1107,7 +1251,6 @@ class SigmoidNet:
     hidden_units: typing.ClassVar[int] = 10
     inputs: typing.ClassVar[int] = 4
     outputs: typing.ClassVar[int] = 3
-    train_options: TrainOptions
     def __init__(self, options: TrainOptions = ...) -> None:
         ...
     def forward(self, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> Status:
@@ -1160,35 +1303,63 @@ class SigmoidNet:
         ...
     @property
     def has_forward(self) -> bool:
-        ...
+        """
+        True when the activations belong to the current weights (a forward() since the last change)
+        """
     @property
     def hidden(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[10, 1]"]:
-        ...
+        """
+        sigma of the last forward()
+        """
     @property
     def last_step_clipped(self) -> bool:
-        ...
+        """
+        True if the last training step's gradient was clipped
+        """
     @property
     def output(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        y of the last forward()
+        """
+    @property
+    def train_options(self) -> TrainOptions:
+        """
+        the TrainOptions in use (validated when set)
+        """
+    @train_options.setter
+    def train_options(self, arg1: TrainOptions) -> None:
         ...
 class DirectModelParams:
     """
     The direct-model network of adaptive-nn (controller.direct_model).
     """
-    online: bool
-    training: TrainOptions
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def init_scale(self) -> float:
-        ...
+        """
+        uniform +-scale; 0 = Xavier-like 1/sqrt(fan_in)
+        """
     @init_scale.setter
     def init_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def seed(self) -> int:
+    def online(self) -> bool:
+        """
+        train every period (off: a frozen, pre-trained model)
+        """
+    @online.setter
+    def online(self, arg0: bool) -> None:
         ...
+    @property
+    def seed(self) -> int:
+        """
+        of the weight initialisation
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1201,6 +1372,14 @@ class DirectModelParams:
     def speed_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def training(self) -> TrainOptions:
+        """
+        TrainOptions of the online SGD
+        """
+    @training.setter
+    def training(self, arg0: TrainOptions) -> None:
+        ...
+    @property
     def turn_scale(self) -> float:
         """
         omega_s [rad/s]
@@ -1210,7 +1389,9 @@ class DirectModelParams:
         ...
     @property
     def warmup_periods(self) -> int:
-        ...
+        """
+        periods before its Jacobian is used (the tuner holds the gains until then)
+        """
     @warmup_periods.setter
     def warmup_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1234,7 +1415,6 @@ class TrajectoryConfig:
         @classmethod
         def __new__(cls, value):
             ...
-    type: TrajectoryConfig.Type
     def __init__(self) -> None:
         ...
     @property
@@ -1340,6 +1520,14 @@ class TrajectoryConfig:
         """
     @start_angle.setter
     def start_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def type(self) -> TrajectoryConfig.Type:
+        """
+        TrajectoryType: which shape, and so which fields apply
+        """
+    @type.setter
+    def type(self, arg0: TrajectoryConfig.Type) -> None:
         ...
     @property
     def waypoints(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
@@ -1450,7 +1638,9 @@ class ComputedTorqueLoop:
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def k4(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -1474,7 +1664,9 @@ class FierroLewisTuning:
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def f(self) -> float:
         """
@@ -1519,11 +1711,12 @@ class NnComputedTorqueLoop:
     """
     Network, tuning law and wheel gain of nn-computed-torque (controller.nn_computed_torque).
     """
-    tuning: FierroLewisTuning
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def accel_scale(self) -> float:
         """
@@ -1589,6 +1782,14 @@ class NnComputedTorqueLoop:
     def speed_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def tuning(self) -> FierroLewisTuning:
+        """
+        FierroLewisTuning: F, G, kappa and the projection bounds
+        """
+    @tuning.setter
+    def tuning(self, arg0: FierroLewisTuning) -> None:
+        ...
+    @property
     def turn_scale(self) -> float:
         """
         omega_s [rad/s]
@@ -1611,7 +1812,9 @@ class ExcitationParams:
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def duration(self) -> float:
         """
@@ -1654,7 +1857,9 @@ class ExcitationParams:
         ...
     @property
     def seed(self) -> int:
-        ...
+        """
+        of the random commands and the shuffle
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1681,7 +1886,9 @@ class LatencyCompensation:
     def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def delay(self) -> float:
         """
@@ -1804,9 +2011,6 @@ class ScenarioConfig:
     """
     A whole scenario, as a YAML file describes it. Fields are editable; build one with load_scenario(path), paper_scenario(name) or ScenarioConfig().
     """
-    controller: ControllerConfig
-    name: str
-    trajectory: TrajectoryConfig
     def __copy__(self) -> ScenarioConfig:
         ...
     def __deepcopy__(self, memo: dict) -> ScenarioConfig:
@@ -1816,7 +2020,9 @@ class ScenarioConfig:
     def __repr__(self) -> str:
         ...
     def copy(self) -> ScenarioConfig:
-        ...
+        """
+        An independent copy (to change without touching this one).
+        """
     def periods(self) -> int:
         """
         Control periods the run has (rows of its log).
@@ -1828,6 +2034,14 @@ class ScenarioConfig:
         """
     @control_period.setter
     def control_period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def controller(self) -> ControllerConfig:
+        """
+        which controller and its settings: a ControllerConfig
+        """
+    @controller.setter
+    def controller(self, arg0: ControllerConfig) -> None:
         ...
     @property
     def duration(self) -> float:
@@ -1852,6 +2066,14 @@ class ScenarioConfig:
         """
     @initial_velocity.setter
     def initial_velocity(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def name(self) -> str:
+        """
+        the scenario's name (defaults to the file's stem)
+        """
+    @name.setter
+    def name(self, arg0: str) -> None:
         ...
     @property
     def plant(self) -> PlantParams:
@@ -1885,6 +2107,14 @@ class ScenarioConfig:
     @substeps.setter
     def substeps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+    @property
+    def trajectory(self) -> TrajectoryConfig:
+        """
+        the reference: a TrajectoryConfig
+        """
+    @trajectory.setter
+    def trajectory(self, arg0: TrajectoryConfig) -> None:
+        ...
 class KeyInfo:
     """
     One scenario key: path, type, unit, default, range, where it applies, meaning.
@@ -1893,28 +2123,44 @@ class KeyInfo:
         ...
     @property
     def applies_to(self) -> str:
-        ...
+        """
+        e.g. "trajectory.type: circular", empty if always
+        """
     @property
     def default_value(self) -> str:
-        ...
+        """
+        as YAML would write it, or a description
+        """
     @property
     def description(self) -> str:
-        ...
+        """
+        what the key sets
+        """
     @property
     def path(self) -> str:
-        ...
+        """
+        dotted path, e.g. "controller.gains.k_y"
+        """
     @property
     def range(self) -> str:
-        ...
+        """
+        e.g. "> 0", empty if any finite value
+        """
     @property
     def required(self) -> bool:
-        ...
+        """
+        whether a scenario must give it
+        """
     @property
     def type(self) -> str:
-        ...
+        """
+        e.g. "number", "list of 3 numbers", "linear|cubic"
+        """
     @property
     def unit(self) -> str:
-        ...
+        """
+        SI unit, empty if dimensionless
+        """
 class ScenarioRun:
     """
     A scenario built for one controller, in double: run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own buffer) and metrics.
@@ -1956,13 +2202,19 @@ class ScenarioRun:
         """
     @property
     def controller(self) -> str:
-        ...
+        """
+        the controller type it runs
+        """
     @property
     def done(self) -> bool:
-        ...
+        """
+        True when every period has run
+        """
     @property
     def faults(self) -> int:
-        ...
+        """
+        periods whose controller step faulted so far
+        """
     @property
     def log(self) -> numpy.ndarray:
         """
@@ -1970,16 +2222,24 @@ class ScenarioRun:
         """
     @property
     def periods(self) -> int:
-        ...
+        """
+        the number of control periods of the whole run
+        """
     @property
     def rows(self) -> int:
-        ...
+        """
+        rows logged so far (periods run)
+        """
     @property
     def scalar(self) -> str:
-        ...
+        """
+        "double" or "float"
+        """
     @property
     def scenario(self) -> str:
-        ...
+        """
+        the scenario's name
+        """
     @property
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[5, 1]"]:
         """
@@ -2026,13 +2286,19 @@ class ScenarioRunFloat:
         """
     @property
     def controller(self) -> str:
-        ...
+        """
+        the controller type it runs
+        """
     @property
     def done(self) -> bool:
-        ...
+        """
+        True when every period has run
+        """
     @property
     def faults(self) -> int:
-        ...
+        """
+        periods whose controller step faulted so far
+        """
     @property
     def log(self) -> numpy.ndarray:
         """
@@ -2040,16 +2306,24 @@ class ScenarioRunFloat:
         """
     @property
     def periods(self) -> int:
-        ...
+        """
+        the number of control periods of the whole run
+        """
     @property
     def rows(self) -> int:
-        ...
+        """
+        rows logged so far (periods run)
+        """
     @property
     def scalar(self) -> str:
-        ...
+        """
+        "double" or "float"
+        """
     @property
     def scenario(self) -> str:
-        ...
+        """
+        the scenario's name
+        """
     @property
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float32], "[5, 1]"]:
         """
@@ -2076,7 +2350,9 @@ def cost_gradient(error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64,
     dJ/dalpha.
     """
 def format_key_table(markdown: bool = False) -> str:
-    ...
+    """
+    The key table as aligned text, or as Markdown (config/README.md's table).
+    """
 def integrate_arc(pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     Exact-arc odometry: the pose [x, y, theta] after moving with constant [v, omega] for dt seconds.
@@ -2139,10 +2415,12 @@ def newton_euler_solve(robot: RobotParams, body_velocity: typing.Annotated[numpy
     """
 def paper_scenario(name: str) -> ScenarioConfig:
     """
-    One of the paper's four scenarios with MATH.md's defaults (linear, sinusoidal, rectangular, circular).
+    One of the paper's four scenarios with the library's defaults (linear, sinusoidal, rectangular, circular).
     """
 def paper_scenario_names() -> list[str]:
-    ...
+    """
+    The paper's four scenarios: linear, sinusoidal, rectangular, circular.
+    """
 def plant_params(scenario: ScenarioConfig) -> PlantParams:
     """
     The simulated robot of a scenario.

@@ -90,6 +90,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
+    """``python -m backstep``: the CLI's commands from Python (argv defaults to sys.argv[1:]); returns the exit code."""
     from . import _core
 
     parser = _parser()

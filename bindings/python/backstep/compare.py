@@ -46,6 +46,8 @@ class Scenario:
 
 @dataclass
 class ComparisonConfig:
+    """A comparison file (config/paper.yaml) as loaded: its scenarios, controllers and gain sets."""
+
     path: str
     title: str
     scenarios: List[Scenario]
@@ -138,6 +140,8 @@ class Job:
 
 @dataclass
 class JobResult:
+    """What one job (a scenario with one gain set, every controller) produced: the runs' metrics and files."""
+
     scenario: str
     gain_set: str
     rel_dir: str

@@ -406,6 +406,7 @@ def _settings(ix: _Index) -> List[str]:
 
 
 def render_report(summary: Dict[str, Any]) -> str:
+    """The comparison's summary (summary.json's content) as the Markdown of report.md."""
     ix = _Index(summary)
     n_runs = len(summary["runs"])
     lines: List[str] = [f"# {summary.get('title', 'Controller comparison')}", ""]
@@ -467,7 +468,7 @@ def render_report(summary: Dict[str, Any]) -> str:
     lines.append("")
     lines.append("## How the metrics are defined")
     lines.append("")
-    lines.append("MATH.md \"Metrics\", computed by the C++ core (metrics.hpp) per control period T: position error "
+    lines.append("docs/theory.md section 12, computed by the C++ core (metrics.hpp) per control period T: position error "
                  "e_pos = √(e_x² + e_y²); IAE = ∫ e_pos dt, ISE = ∫ e_pos² dt, RMS and max of e_pos; steady-state "
                  "RMS over the last 20 % of the run; heading IAE = ∫ |e_θ| dt; reach time = first time after which "
                  "e_pos stays below 0.05 m (\"never\" if it does not); ∫ ω̇² dt of the robot (smoothness); control "
@@ -478,5 +479,6 @@ def render_report(summary: Dict[str, Any]) -> str:
 
 
 def write_report(summary: Dict[str, Any], path: str) -> None:
+    """render_report(summary) into the file at path."""
     with open(path, "w", encoding="utf-8") as f:
         f.write(render_report(summary))

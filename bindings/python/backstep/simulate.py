@@ -83,10 +83,12 @@ class Log(Mapping):
 
     @property
     def rows(self) -> int:
+        """The number of rows (control periods logged)."""
         return int(self._array.shape[0])
 
     @property
     def units(self) -> Mapping:
+        """The SI unit of each column, by name (``log.units["v"] == "m/s"``)."""
         return _UNITS
 
     def __repr__(self) -> str:
