@@ -245,6 +245,10 @@ void bind_wheel_pd(py::module_& m) {
 void bind_gain_tuner(py::module_& m) {
   bind_enum<GradientForm>(m, "GradientForm", false, "Which gradient the gain tuner follows.",
                           {{"paper", GradientForm::paper}, {"full", GradientForm::full}});
+  bind_enum<LimitedCommandSensitivity>(m, "LimitedCommandSensitivity", false,
+                                       "dv_c/dgains of a command a limit clipped: zero or the secant's share.",
+                                       {{"zero", LimitedCommandSensitivity::zero},
+                                        {"secant", LimitedCommandSensitivity::secant}});
   using P = GainTunerParams<S>;
   py::class_<P>(m, "GainTunerParams", "Online gradient-descent tuning of Kanayama's gains (controller.adaptive).")
       .def(py::init<>())
@@ -254,6 +258,7 @@ void bind_gain_tuner(py::module_& m) {
       .def_readwrite("k_min", &P::k_min, "lower bounds of the projection (> 0)")
       .def_readwrite("k_max", &P::k_max, "upper bounds of the projection")
       .def_readwrite("gradient", &P::gradient, "GradientForm: paper or full (with the dT_e/dtheta term; the default)")
+      .def_readwrite("limited_command", &P::limited_command, "LimitedCommandSensitivity of a clipped command")
       .def_readwrite("gradient_scale", &P::gradient_scale, "g0: gradients much larger are scaled towards a step of eta g0; 0 = off")
       .def_readwrite("leakage", &P::leakage, "sigma [1/s]")
       .def_readwrite("min_damping", &P::min_damping, "zeta_min")
