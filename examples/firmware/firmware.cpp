@@ -79,7 +79,7 @@ backstep::PlantState<S> g_state;
 backstep::Vec2<S> g_torque_command;  // held for the actuators until the next period
 S g_t_lap = S(0);  // time within the current lap: float time would lose resolution over hours
 
-backstep::BacksteppingParams<S> backstepping_params() noexcept { return {}; }  // MATH.md defaults (the circular scenario)
+backstep::BacksteppingParams<S> backstepping_params() noexcept { return {}; }  // the library's defaults (the circular scenario)
 
 backstep::AdaptiveParams<S> adaptive_nn_params() noexcept {
   backstep::AdaptiveParams<S> p;

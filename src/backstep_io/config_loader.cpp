@@ -20,6 +20,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "backstep/sigmoid_net_text.hpp"
+
 namespace backstep::io {
 
 namespace {
@@ -82,7 +84,31 @@ std::string join_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
 }
 
-Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const std::string& path) {
+// YAML aliases share one node in yaml-cpp, but the tree below copies every
+// reference: ten anchors of ten references each would make a billion nodes. A
+// scenario has a few hundred nodes (an inline waypoint list a few thousand),
+// so a document may expand to at most kMaxNodes nodes, kMaxDepth deep; the
+// depth cap also bounds the recursion (a chain of anchors nests deeper than
+// the text looks).
+constexpr std::size_t kMaxNodes = 100000;
+constexpr int kMaxDepth = 64;
+
+/// What the expansion of one document has used so far.
+struct Expansion {
+  std::size_t nodes = 0;
+};
+
+[[noreturn]] void fail_expansion(const Origin& at, const std::string& path, const std::string& what) {
+  // A path 64 levels deep is mostly "[0]": the message shows its start.
+  const std::string shown_path = path.size() > 48 ? path.substr(0, 48) + "..." : path;
+  fail(at, path, (path.empty() ? std::string() : shown_path + ": ") + what +
+                     " (each YAML alias expands to a copy; a long waypoint list belongs in trajectory.csv)");
+}
+
+/// `key_line` is the line of the innermost map key above this value: where
+/// the reference is written (an alias's own mark is its anchor's).
+Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, int key_line, const std::string& path,
+               int depth, Expansion& used) {
   Node n;
   n.at = file;
   // A null value's mark points at the next token: use the key's line.
@@ -90,6 +116,12 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
   n.at.line = from_override(file)                       ? 0
               : (y.IsNull() || y.Mark().is_null()) ? fallback_line
                                                    : y.Mark().line + 1;
+  Origin holder = file;
+  holder.line = from_override(file) ? 0 : key_line;
+  if (++used.nodes > kMaxNodes)
+    fail_expansion(holder, path, "the document expands to more than " + std::to_string(kMaxNodes) + " values");
+  if (depth > kMaxDepth)
+    fail_expansion(holder, path, "nested more than " + std::to_string(kMaxDepth) + " levels deep");
   switch (y.Type()) {
     case YAML::NodeType::Undefined:
     case YAML::NodeType::Null:
@@ -104,7 +136,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
       n.kind = Node::Kind::seq;
       std::size_t i = 0;
       for (const YAML::Node& item : y) {
-        n.seq.push_back(from_yaml(item, file, n.at.line, path + "[" + std::to_string(i) + "]"));
+        n.seq.push_back(from_yaml(item, file, n.at.line, key_line, path + "[" + std::to_string(i) + "]", depth + 1, used));
         ++i;
       }
       break;
@@ -124,7 +156,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
         const auto [pos, inserted] = first_line.emplace(key, key_at.line);
         if (!inserted)
           fail(key_at, full, full + ": duplicate key (first given at line " + std::to_string(pos->second) + ")");
-        n.map.push_back({key, key_at, from_yaml(it->second, file, key_at.line, full)});
+        n.map.push_back({key, key_at, from_yaml(it->second, file, key_at.line, key_at.line, full, depth + 1, used)});
       }
       break;
     }
@@ -143,7 +175,8 @@ Node parse_yaml(const std::string& text, const Origin& file, const std::string& 
     const std::string what = key_for_errors.empty() ? "not valid YAML: " : key_for_errors + ": not valid YAML: ";
     fail(at, key_for_errors, what + e.msg);
   }
-  return from_yaml(y, file, 1, "");
+  Expansion used;
+  return from_yaml(y, file, 1, 1, "", 0, used);
 }
 
 std::string read_text_file(const std::string& path, std::string* error) {
@@ -584,7 +617,7 @@ std::vector<Key> build_key_table() {
       fixed_list<2>("initial_velocity", {"m/s", "rad/s"}, kFinite, "robot start body velocity [v, omega]",
                 [](State& s) -> Vec2<double>& { return s.cfg.initial_velocity; }),
       custom("robot", "path or map", "", "", "the controller's nominal robot: a robot file (relative to this file; "
-             "it holds a top-level robot: map) or an inline map of robot.* keys", {}, "MATH.md default robot"),
+             "it holds a top-level robot: map) or an inline map of robot.* keys", {}, "the default robot"),
       // (robot.* and plant.robot.* keys are appended from robot_keys() below)
 
       number("simulation.control_period", "s", kPositive, "control period T",
@@ -785,12 +818,12 @@ std::vector<Key> build_key_table() {
       boolean("controller.wheel_pd.curvature_keeping", "scale both torques together when one saturates",
               [](State& s) -> bool& { return s.cfg.controller.backstepping.wheel_pd.curvature_keeping; }),
 
-      // The gain tuner (adaptive-exact, adaptive-nn): MATH.md "Adaptive gain tuning".
+      // The gain tuner (adaptive-exact, adaptive-nn): docs/theory.md section 7.
       fixed_list<3>("controller.adaptive.cost_weights", {"-", "-", "-"}, kNonNegative,
                     "[gamma_x, gamma_y, gamma_theta] of J = 1/2 e^T Gamma e",
                     [](State& s) -> Vec3<double>& { return s.cfg.controller.adaptive.cost_weights; }),
       choice("controller.adaptive.gradient", {"full", "paper"},
-             "full: with the dT_e/dtheta term (MATH.md); paper: the paper's eq. 27",
+             "full: with the dT_e/dtheta term (docs/theory.md 7.2); paper: the paper's eq. 27",
              [](State& s, const std::string& v) {
                s.cfg.controller.adaptive.gradient = v == "paper" ? GradientForm::paper : GradientForm::full;
              },
@@ -862,7 +895,7 @@ std::vector<Key> build_key_table() {
              "zeta_min: keep k_theta >= 2 zeta_min sqrt(k_y) (lateral mode damped); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.min_damping; }),
 
-      // The direct model of adaptive-nn (MATH.md "Two-layer sigmoid network").
+      // The direct model of adaptive-nn: docs/theory.md sections 8.2 and 9.
       number("controller.direct_model.learning_rate", "", kPositive, "online SGD step of the network",
              [](State& s) -> double& { return s.cfg.controller.direct_model.training.learning_rate; }),
       number("controller.direct_model.momentum", "", kNonNegative, "SGD momentum beta in [0, 1)",
@@ -1280,7 +1313,7 @@ struct Loader {
     s.cfg.controller.direct_model_weights_text = read_text_file(path, &error);
     if (!error.empty()) fail(at, key, key + " = " + s.weights + ": cannot read " + path + ": " + error);
     DirectModel<double>::Net net;
-    if (!net.from_text(s.cfg.controller.direct_model_weights_text, &error))
+    if (!from_text(net, s.cfg.controller.direct_model_weights_text, &error))
       fail(at, key, key + " = " + s.weights + ": " + error);
   }
 
