@@ -1,7 +1,7 @@
 """backstep.mujoco: the project's controllers against the MuJoCo physics engine.
 
 An optional extra (``pip install .[mujoco]``, MuJoCo from PyPI). Where the
-core's plant is the planar reduced model of MATH.md, here the robot is a
+core's plant is the planar reduced model (docs/theory.md), here the robot is a
 solid body on a floor: contacts with friction, a caster, pitch and roll, and
 wheels that may slip.
 

@@ -1,6 +1,6 @@
 """The MJCF of a differential-drive robot, generated from the core's RobotParams.
 
-The model is the planar plant's robot made solid (MATH.md "Dynamics"):
+The model is the planar plant's robot made solid (docs/theory.md, "Dynamics"):
 
 - ``chassis``: a free body whose frame is the axle midpoint A (x forward, y
   left, z up), mass m_c at (d, 0, com_height), yaw inertia I_c about its
