@@ -90,29 +90,36 @@ nlohmann::ordered_json number_or_null(double v) {
 void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log) { write_log(path, log); }
 void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log) { write_log(path, log); }
 
+std::vector<MetricField> metric_fields(const Metrics& m) {
+  return {
+      {"position_iae_m_s", m.position_iae, false},
+      {"position_ise_m2_s", m.position_ise, false},
+      {"position_rms_m", m.position_rms, false},
+      {"position_max_m", m.position_max, false},
+      {"position_steady_state_rms_m", m.position_steady_rms, false},
+      {"heading_iae_rad_s", m.heading_iae, false},
+      {"heading_ise_rad2_s", m.heading_ise, false},
+      {"heading_rms_rad", m.heading_rms, false},
+      {"heading_max_rad", m.heading_max, false},
+      {"heading_steady_state_rms_rad", m.heading_steady_rms, false},
+      {"reach_time_s", m.reach_time, false},  // null: the error never settled
+      {"reach_threshold_m", m.reach_threshold, false},
+      {"angular_acceleration_integral_rad2_s3", m.angular_accel_integral, false},
+      {"linear_acceleration_integral_m2_s3", m.linear_accel_integral, false},
+      {"omega_command_total_variation_rad_s", m.omega_command_variation, false},
+      {"control_effort_n2m2_s", m.effort, false},
+      {"torque_max_n_m", m.torque_max, false},
+      {"saturated_fraction", m.saturated_fraction, false},
+      {"duration_s", m.duration, false},
+      {"samples", double(m.samples), true},
+  };
+}
+
 std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent) {
   using json = nlohmann::ordered_json;
   json metrics;
-  metrics["position_iae_m_s"] = number_or_null(m.position_iae);
-  metrics["position_ise_m2_s"] = number_or_null(m.position_ise);
-  metrics["position_rms_m"] = number_or_null(m.position_rms);
-  metrics["position_max_m"] = number_or_null(m.position_max);
-  metrics["position_steady_state_rms_m"] = number_or_null(m.position_steady_rms);
-  metrics["heading_iae_rad_s"] = number_or_null(m.heading_iae);
-  metrics["heading_ise_rad2_s"] = number_or_null(m.heading_ise);
-  metrics["heading_rms_rad"] = number_or_null(m.heading_rms);
-  metrics["heading_max_rad"] = number_or_null(m.heading_max);
-  metrics["heading_steady_state_rms_rad"] = number_or_null(m.heading_steady_rms);
-  metrics["reach_time_s"] = number_or_null(m.reach_time);  // null: the error never settled
-  metrics["reach_threshold_m"] = number_or_null(m.reach_threshold);
-  metrics["angular_acceleration_integral_rad2_s3"] = number_or_null(m.angular_accel_integral);
-  metrics["linear_acceleration_integral_m2_s3"] = number_or_null(m.linear_accel_integral);
-  metrics["omega_command_total_variation_rad_s"] = number_or_null(m.omega_command_variation);
-  metrics["control_effort_n2m2_s"] = number_or_null(m.effort);
-  metrics["torque_max_n_m"] = number_or_null(m.torque_max);
-  metrics["saturated_fraction"] = number_or_null(m.saturated_fraction);
-  metrics["duration_s"] = number_or_null(m.duration);
-  metrics["samples"] = m.samples;
+  for (const MetricField& f : metric_fields(m))
+    metrics[f.key] = f.integer ? json(static_cast<long>(f.value)) : number_or_null(f.value);
 
   json j;
   j["scenario"] = info.scenario;

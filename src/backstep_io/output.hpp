@@ -29,6 +29,17 @@ struct RunInfo {
   long faults = 0;               ///< periods whose controller step faulted
 };
 
+/// One metric as metrics.json names it ("position_iae_m_s", ...) and its value.
+struct MetricField {
+  const char* key;
+  double value;      ///< non-finite: null in JSON
+  bool integer;      ///< written as an integer ("samples")
+};
+
+/// Every metric of `m` in metrics.json's order, with its key: what
+/// metrics_to_json writes and simulate_batch's columns are named by.
+std::vector<MetricField> metric_fields(const Metrics& m);
+
 /// The metrics as JSON text:
 /// `{"scenario": ..., "controller": ..., "scalar": ..., "control_period_s": ...,
 ///   "metrics": {"position_iae_m_s": ..., ..., "reach_time_s": null if never, ...},
