@@ -56,6 +56,9 @@ target_compile_features(backstep_core INTERFACE cxx_std_17)
 install(TARGETS backstep_core EXPORT backstepTargets)
 install(DIRECTORY include/backstep DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
+# The batched simulator (SIMD across runs; the Python simulate_batch and its tests use it).
+add_subdirectory(src/backstep_batch)
+
 if(BACKSTEP_BUILD_CLI)
   add_subdirectory(src)
 endif()

@@ -25,7 +25,7 @@ set(BACKSTEP_TEST_GROUPS
 
 file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(backstep_tests ${BACKSTEP_TEST_SOURCES} support/test_paths.cpp)
-target_link_libraries(backstep_tests PRIVATE backstep::core backstep_allocation_counter GTest::gtest
+target_link_libraries(backstep_tests PRIVATE backstep::core backstep::batch backstep_allocation_counter GTest::gtest
                       GTest::gtest_main backstep_warnings)
 target_include_directories(backstep_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # -Wno-subobject-linkage: in a unity unit each test file is an included file,
