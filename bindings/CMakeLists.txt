@@ -12,7 +12,7 @@ find_package(pybind11 2.10 CONFIG REQUIRED)
 file(GLOB BACKSTEP_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 # NO_EXTRAS: no LTO (its link alone took most of the build) and no strip.
 pybind11_add_module(_core MODULE NO_EXTRAS ${BACKSTEP_PYTHON_SOURCES})
-target_link_libraries(_core PRIVATE backstep::core backstep::config backstep_warnings)
+target_link_libraries(_core PRIVATE backstep::core backstep::config backstep::batch backstep_warnings)
 target_compile_definitions(_core PRIVATE BACKSTEP_VERSION="${PROJECT_VERSION}")
 # Two units of three files: pybind11 and the core's templates are instantiated
 # twice instead of six times (the two cores of a build each take one).

@@ -62,5 +62,6 @@ void bind_control(py::module_& m);   // trajectories, Kanayama, wheel PD, gain t
 void bind_scenario(py::module_& m);  // ScenarioConfig, loader, ScenarioRun, log layout, errors
 void bind_extras(py::module_& m);    // SigmoidNet and other optional parts
 void bind_run_float(py::module_& m); // ScenarioRunFloat
+void bind_batch(py::module_& m);     // simulate_batch (src/backstep_batch/)
 
 }  // namespace backstep::python

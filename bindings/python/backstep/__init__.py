@@ -6,6 +6,7 @@ here (RobotParams, Plant, KanayamaController, WheelPd, make_controller,
 ScenarioConfig, load_scenario, Status, ...), plus:
 
 - :func:`simulate` -- one scenario x one controller, log as numpy views, metrics
+- :func:`simulate_batch` -- many runs in one call (SIMD across runs), metrics as columns
 - :mod:`backstep.figures` -- the paper's figures (x-y path, states, errors, ...)
 - :mod:`backstep.compare` -- every scenario x controller x gain set, report.md
   (``python -m backstep compare config/paper.yaml --out out/paper``)
@@ -20,12 +21,14 @@ Quick start::
 from . import _core
 from ._core import *  # noqa: F401,F403  (the names are listed in _core.pyi)
 from ._core import ConfigError, controller_types, log_column_names, log_column_units
+from .batch import BatchResult, simulate_batch
 from .simulate import Log, SimulationResult, load_scenario, scenario_config, simulate
 
 __version__ = getattr(_core, "__version__", "0.0.0")
 
 __all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
-                 {"Log", "SimulationResult", "load_scenario", "scenario_config", "simulate"})
+                 {"BatchResult", "Log", "SimulationResult", "load_scenario", "scenario_config", "simulate",
+                  "simulate_batch"})
 
 _SUBMODULES = ("figures", "compare", "report", "cli")
 
