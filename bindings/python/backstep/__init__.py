@@ -30,7 +30,7 @@ __all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
                  {"BatchResult", "Log", "SimulationResult", "load_scenario", "scenario_config", "simulate",
                   "simulate_batch"})
 
-_SUBMODULES = ("figures", "compare", "report", "cli")
+_SUBMODULES = ("figures", "compare", "report", "cli", "imperfections", "generalisation")
 
 
 def __getattr__(name: str):
