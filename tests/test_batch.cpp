@@ -243,6 +243,39 @@ TEST(Batch, RunsTheKernelHandsBackAreTheScalarCores) {
   }
 }
 
+TEST(Batch, TheRealLoopsImperfectionsRunInTheScalarCore) {
+  // Each of issue 12's imperfections on one run; the kernel is the ideal loop.
+  std::vector<ScenarioConfig> runs = perturbed_runs(9, 9, 17, 2);
+  runs[0].sensors.pose_noise << 0.005, 0.005, 0.01;
+  runs[1].plant.disturbance.noise << 0.2, 0.2;
+  runs[2].plant.disturbance.step_duration = 0.5;
+  runs[2].plant.disturbance.step_torque << 1, -1;
+  runs[3].plant.actuator.time_constant = 0.02;
+  runs[4].controller.backstepping.physical.enabled = true;
+  runs[5].controller.latency_compensation.delay = 0.02;
+  runs[5].sensors.delay = 0.02;
+  runs[6].controller.pose_filter.time_constant = 0.1;
+  runs[7].controller.adaptive.dead_zone << 0.01, 0.02;
+  runs[8].controller.direct_model.dead_zone << 0.001, 0.001, 0.002;
+  for (const char* c : {"fixed", "adaptive-exact", "adaptive-nn"}) {
+    BatchOptions options;
+    options.controller = c;
+    options.logs = true;
+    const std::vector<BatchRun> got = batch::simulate_batch(runs, options);
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const ScalarResult want = scalar_run(runs[i], c);
+      const std::string what = std::string(c) + " / run " + std::to_string(i);
+      expect_same_log(got[i].log, want.log, what);
+      expect_same_metrics(got[i].metrics, want.metrics, what);
+      EXPECT_EQ(got[i].faults, want.faults) << what;
+      // the tuner's and the network's dead zones do not touch the fixed controller
+      const bool kernel_runs = (c == std::string("fixed") && i >= 7) || (c == std::string("adaptive-exact") && i == 8);
+      EXPECT_EQ(got[i].batched, kernel_runs) << what;
+      EXPECT_EQ(batch::scalar_reason(runs[i], c) == nullptr, kernel_runs) << what;
+    }
+  }
+}
+
 TEST(Batch, PretrainsOncePerRobot) {
   batch::clear_pretraining_cache();
   // 3 robots (plant and wheel loop), 4 runs each from other initial poses and gains.

@@ -53,7 +53,7 @@ void put_matrix(std::string& key, const Eigen::MatrixBase<Derived>& m) {
 }
 void put_robot(std::string& key, const RobotParams<double>& r) {
   for (double v : {r.chassis_mass, r.chassis_inertia, r.wheel_mass, r.wheel_spin_inertia, r.wheel_diameter_inertia,
-                   r.wheel_radius, r.half_track, r.com_offset})
+                   r.wheel_radius, r.half_track, r.com_offset, r.com_height, r.caster_offset, r.friction_coefficient})
     put(key, v);
 }
 
@@ -79,6 +79,15 @@ std::string pretraining_key(const ScenarioConfig& s) {
   put_matrix(key, td.amplitude);
   put(key, td.frequency);
   put_matrix(key, td.phase);
+  put_matrix(key, td.noise);
+  put(key, td.noise_seed);
+  put(key, td.step_time);
+  put(key, td.step_duration);
+  put_matrix(key, td.step_torque);
+  const ActuatorParams<double>& act = s.plant.actuator;
+  for (double v : {act.time_constant, act.stall_torque, act.no_load_speed}) put(key, v);
+  put(key, s.controller.backstepping.physical.enabled);
+  put_robot(key, s.robot);
   const WheelPdParams<double>& pd = s.controller.backstepping.wheel_pd;
   put_matrix(key, pd.kp);
   put_matrix(key, pd.kd);
@@ -149,9 +158,25 @@ std::unique_ptr<Controller<double>> make_adaptive_nn(const ScenarioConfig& s, co
   return std::make_unique<AdaptiveNnController<double>>(p, DirectModel<double>(model), "adaptive-nn");
 }
 
+/// make_controller(): the bare controller, wrapped as make_controller wraps it
+/// (latency compensation, then the pose filter around it), adaptive-nn with
+/// the shared pre-trained model.
 std::unique_ptr<Controller<double>> build_controller(const ScenarioConfig& s, const std::string& type,
                                                      const ModelPtr& model) {
-  return type == "adaptive-nn" ? make_adaptive_nn(s, *model) : make_controller<double>(s, type);
+  if (type != "adaptive-nn") return make_controller<double>(s, type);
+  std::unique_ptr<Controller<double>> c = make_adaptive_nn(s, *model);
+  const LatencyCompensation<double>& lc = s.controller.latency_compensation;
+  if (lc.delay > 0) {
+    if (lc.delay > 256 * s.control_period * (1 + 1e-9))
+      throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
+                        "at most 256 control periods (the command history's capacity)"});
+    c = std::make_unique<LatencyCompensatedController<double>>(
+        std::move(c), LatencyCompensation<double>{lc.delay, lc.predictor, lc.correction_time_constant, s.robot});
+  }
+  if (s.controller.pose_filter.time_constant > 0)
+    c = std::make_unique<PoseFilteredController<double>>(std::move(c),
+                                                         PoseFilterParams<double>{s.controller.pose_filter.time_constant});
+  return c;
 }
 
 /// The scalar core's run: ScenarioRun's pieces, as simulate() runs them.
@@ -173,10 +198,24 @@ const char* unsupported(const ScenarioConfig& s, const std::string& type) {
   if (type == "computed-torque" || type == "nn-computed-torque")
     return "the computed-torque controllers run in the scalar core";
   if (type != "fixed" && type != "adaptive-exact" && type != "adaptive-nn") return "unknown controller";
+  // The real loop's imperfections (issue 12) run in the scalar core: the kernel is the ideal loop.
+  if (!s.simulation_params<double>().sensors.ideal()) return "sensor models (sensors.*) run in the scalar core";
+  const TorqueDisturbance<double>& d = plant_params<double>(s).disturbance;
+  if (d.noisy() || d.stepped()) return "torque noise and torque steps run in the scalar core";
+  if (plant_params<double>(s).actuator.active()) return "motor models (plant.actuator.*) run in the scalar core";
+  if (s.controller.backstepping.physical.enabled)
+    return "the traction and tipping limits (controller.limits.physical) run in the scalar core";
+  if (s.controller.latency_compensation.delay > 0 || s.controller.pose_filter.time_constant > 0)
+    return "latency compensation and the pose filter run in the scalar core";
+  if (type == "fixed") return nullptr;
+  const GainTunerParams<double> t = tuner_params<double>(s);
+  if ((t.dead_zone.array() > 0).any() || t.limited_command != LimitedCommandSensitivity::zero)
+    return "the tuner's dead zone and secant sensitivity run in the scalar core";
   if (type == "adaptive-nn") {
-    const TrainOptions<double>& t = s.controller.direct_model.training;
-    if (t.momentum != 0 || t.weight_decay != 0 || t.gradient_clip != 0)
+    const DirectModelParams<double>& m = s.controller.direct_model;
+    if (m.training.momentum != 0 || m.training.weight_decay != 0 || m.training.gradient_clip != 0)
       return "the direct model's momentum, weight decay and gradient clipping run in the scalar core";
+    if ((m.dead_zone.array() > 0).any()) return "the direct model's dead zone runs in the scalar core";
   }
   return nullptr;
 }
@@ -379,6 +418,9 @@ void run_group(const KernelOps& ops, const std::vector<std::size_t>& runs, const
             double* dst = &row.t;
             dst[0] = t;
             for (int c = 0; c < kKernelColumns; ++c) dst[c + 1] = col(c);
+            // Ideal sensors and motors: measured = true state, applied = commanded torque.
+            row.x_m = col(0), row.y_m = col(1), row.theta_m = col(2), row.v_m = col(11), row.omega_m = col(12);
+            row.tau_r_applied = col(15), row.tau_l_applied = col(16);
             log->push_back(row);
           }
         }

@@ -483,11 +483,12 @@ BACKSTEP_LANE_INLINE void controller_step(Block& b, const Reference& r, const He
   b.has_last = true;
   if (!adaptive) return;
   if (b.controller == KernelController::adaptive_nn) net_learn(b);
-  // command_gain_sensitivity(e, v_r), rows zeroed where a limit clipped
-  b.prev_dvc[0][0] = limited[0] ? D{} : e[0];
+  // command_gain_sensitivity(e, v_r), rows times 0 where a limit clipped
+  // (row(i) *= share with share 0: −0 where the entry is negative, as there)
+  b.prev_dvc[0][0] = limited[0] ? e[0] * 0.0 : e[0];
   b.prev_dvc[0][1] = b.prev_dvc[0][2] = b.prev_dvc[1][0] = D{};
-  b.prev_dvc[1][1] = limited[1] ? D{} : r.v * e[1];
-  b.prev_dvc[1][2] = limited[1] ? D{} : r.v * sin_e;
+  b.prev_dvc[1][1] = limited[1] ? (r.v * e[1]) * 0.0 : r.v * e[1];
+  b.prev_dvc[1][2] = limited[1] ? (r.v * sin_e) * 0.0 : r.v * sin_e;
   // the source's record_command
   if (b.controller == KernelController::adaptive_nn) {
     b.input[0] = out.command[0] / b.speed_scale;
