@@ -66,7 +66,7 @@ void bind_batch(py::module_& m) {
       .def("metric_columns", &metric_columns,
            "Every metric as one array (keys as simulate()'s metrics; integers for samples), plus 'faults'.")
       .def("log", &log_view, py::arg("run"),
-           "Run `run`'s log: a read-only (rows x 24) view of its buffer (0 rows unless logs=True).")
+           "Run `run`'s log: a read-only (rows x len(log_column_names())) view of its buffer (0 rows unless logs=True).")
       .def_property_readonly("batched",
                              [](const BatchRuns& b) {
                                py::array_t<bool> a(py::ssize_t(b.runs.size()));

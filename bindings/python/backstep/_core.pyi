@@ -9,7 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -2137,9 +2137,59 @@ class ScenarioRunFloat:
         """
         [x, y, theta, v, omega] now
         """
+class BatchRuns:
+    """
+    The runs of one run_batch call (backstep.simulate_batch wraps it in a BatchResult).
+    """
+    def __len__(self) -> int:
+        ...
+    def log(self, run: typing.SupportsInt | typing.SupportsIndex) -> numpy.ndarray:
+        """
+        Run `run`'s log: a read-only (rows x len(log_column_names())) view of its buffer (0 rows unless logs=True).
+        """
+    def metric_columns(self) -> dict:
+        """
+        Every metric as one array (keys as simulate()'s metrics; integers for samples), plus 'faults'.
+        """
+    @property
+    def batched(self) -> numpy.typing.NDArray[numpy.bool_]:
+        """
+        Per run: True when the SIMD kernel ran it, False when the scalar core did.
+        """
+    @property
+    def controllers(self) -> list[str]:
+        ...
+    @property
+    def kernel(self) -> str:
+        """
+        The kernel's instruction set: sse2, avx2 or avx512.
+        """
+    @property
+    def scenarios(self) -> list[str]:
+        ...
 def backstepping_params(scenario: ScenarioConfig) -> BacksteppingParams:
     """
     The back-stepping parameters of a scenario's controller.
+    """
+def batch_clear_pretraining_cache() -> None:
+    """
+    Forget the pre-trained direct models simulate_batch keeps between calls.
+    """
+def batch_kernel(isa: str = '') -> str:
+    """
+    The batch kernel's instruction set for `isa` ('' = the best this CPU has, or $BACKSTEP_BATCH_ISA).
+    """
+def batch_kernel_lanes(isa: str = '') -> int:
+    """
+    Runs the batch kernel advances together.
+    """
+def batch_pretraining_count() -> int:
+    """
+    Identification runs (adaptive-nn pre-trainings) done by simulate_batch in this process.
+    """
+def batch_scalar_reason(config: ScenarioConfig, controller: str = '') -> typing.Any:
+    """
+    Why simulate_batch runs this scenario with the scalar core, or None when the kernel runs it.
     """
 def body_to_wheel(geometry: WheelGeometry, body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
@@ -2236,6 +2286,10 @@ def polygon_waypoints(corners: typing.Annotated[numpy.typing.ArrayLike, numpy.fl
 def pose_rate(pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     World-frame pose rate q_dot = S(theta) [v, omega].
+    """
+def run_batch(configs: collections.abc.Sequence[ScenarioConfig], controller: str = '', logs: bool = False, isa: str = '') -> BatchRuns:
+    """
+    Run every ScenarioConfig (GIL released): the SIMD kernel where it can, the scalar core elsewhere. Raises ValueError for an unknown controller or an invalid parameter.
     """
 def saturate_torque(torque: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], limit: typing.SupportsFloat | typing.SupportsIndex, keep_ratio: bool = True) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], bool]:
     """
