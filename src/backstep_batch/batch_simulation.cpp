@@ -67,6 +67,7 @@ std::string pretraining_key(const ScenarioConfig& s) {
     put(key, v);
   put(key, d.online);
   put(key, d.warmup_periods);
+  put_matrix(key, d.dead_zone);
   put(key, s.controller.pretrain);
   key += s.controller.direct_model_weights_text;
   key += '\0';
