@@ -40,7 +40,7 @@ py::dict metric_columns(const BatchRuns& b) {
     }
   }
   for (std::size_t k = 0; k < layout.size(); ++k) columns[layout[k].key] = arrays[k];
-  py::array_t<std::int64_t> faults(py::ssize_t(n));
+  py::array_t<std::int64_t> faults{static_cast<py::ssize_t>(n)};
   for (std::size_t i = 0; i < n; ++i) faults.mutable_data()[i] = b.runs[i].faults;
   columns["faults"] = faults;
   return columns;
