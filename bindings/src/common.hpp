@@ -67,5 +67,6 @@ void bind_scenario(py::module_& m);  // ScenarioConfig, loader, ScenarioRun, log
 void bind_extras(py::module_& m);    // SigmoidNet and other optional parts
 void bind_run_float(py::module_& m); // ScenarioRunFloat
 void bind_recorded_run(py::module_& m);  // RecordedRun: a log from a loop outside the core
+void bind_batch(py::module_& m);     // simulate_batch (src/backstep_batch/)
 
 }  // namespace backstep::python
