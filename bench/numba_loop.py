@@ -2,7 +2,7 @@
 
 Kanayama's law with the speed and acceleration limits, the wheel PD with the
 filtered derivative and curvature-keeping saturation, the plant by RK4 (10
-substeps a period) on the closed-form reduced dynamics of MATH.md:
+substeps a period) on the closed-form reduced dynamics of docs/theory.md (section 3.3):
 
     M_v v' = (tau_R + tau_L)/R + m_c d w^2 - friction,   M_w w' = L (tau_R - tau_L)/R - m_c d w v - friction
 

@@ -79,8 +79,9 @@ void bind_batch(py::module_& m) {
                                std::vector<std::string> names;
                                for (const auto& r : b.runs) names.push_back(r.controller);
                                return names;
-                             })
-      .def_readonly("scenarios", &BatchRuns::scenarios)
+                             },
+                             "Per run: the controller's name.")
+      .def_readonly("scenarios", &BatchRuns::scenarios, "Per run: the scenario's name.")
       .def_readonly("kernel", &BatchRuns::kernel, "The kernel's instruction set: sse2, avx2 or avx512.");
 
   m.def(

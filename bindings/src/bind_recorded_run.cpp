@@ -88,15 +88,16 @@ void bind_recorded_run(py::module_& m) {
            py::arg("extra") = py::none(), py::arg("engine") = "",
            "Copy a (rows x log_columns) log in the columns of log_column_names (and a (rows x k) array of extra columns). "
            "Raises ValueError for a shape that does not fit.")
-      .def_property_readonly("done", [](const R& r) { return long(r.log.size()) >= r.periods(); })
-      .def_readonly("faults", &R::faults)
-      .def_property_readonly("periods", &R::periods)
-      .def_property_readonly("rows", [](const R& r) { return r.log.size(); })
+      .def_property_readonly("done", [](const R& r) { return long(r.log.size()) >= r.periods(); },
+                             "True once every period of the scenario is logged.")
+      .def_readonly("faults", &R::faults, "Controller periods that faulted.")
+      .def_property_readonly("periods", &R::periods, "Control periods the scenario lasts.")
+      .def_property_readonly("rows", [](const R& r) { return r.log.size(); }, "Rows logged so far.")
       .def_property_readonly("config", [](const R& r) { return r.config; }, "A copy of the scenario it ran.")
-      .def_property_readonly("scenario", [](const R& r) { return r.config.name; })
-      .def_readonly("controller", &R::controller)
+      .def_property_readonly("scenario", [](const R& r) { return r.config.name; }, "The scenario's name.")
+      .def_readonly("controller", &R::controller, "The controller's name.")
       .def_readonly("engine", &R::engine, "what the loop ran against (e.g. 'mujoco 4.0.1')")
-      .def_property_readonly("scalar", [](const R&) { return std::string("double"); })
+      .def_property_readonly("scalar", [](const R&) { return std::string("double"); }, "Always 'double'.")
       .def_property_readonly(
           "log",
           [](py::object self) {
@@ -105,8 +106,8 @@ void bind_recorded_run(py::module_& m) {
                         py::ssize_t(sizeof(LogRow<S>)), self);
           },
           "The log: a read-only (rows x log_columns) array, columns log_column_names.")
-      .def_readonly("extra_columns", &R::extra_names)
-      .def_readonly("extra_units", &R::extra_units)
+      .def_readonly("extra_columns", &R::extra_names, "Names of the columns after the core's.")
+      .def_readonly("extra_units", &R::extra_units, "Units of those columns.")
       .def_property_readonly(
           "extra_log",
           [](py::object self) {

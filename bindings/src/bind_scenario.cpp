@@ -261,7 +261,7 @@ void bind_config(py::module_& m) {
       .def("engine_timestep", &MC::engine_timestep, py::arg("control_period"),
            "The step the engine takes [s]: timestep, or the longest divisor of the control period <= 1 ms.")
       .def("validate", [](const MC& c, double control_period) { check(c.validate(control_period)); },
-           py::arg("control_period"));
+           py::arg("control_period"), "Raise ValueError naming the key if a value is out of range.");
 
   using SC = ScenarioConfig;
   py::class_<SC>(m, "ScenarioConfig",

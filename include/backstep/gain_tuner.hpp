@@ -87,7 +87,7 @@ struct GainTunerParams {
   Vec2<Scalar> dead_zone = Vec2<Scalar>::Zero();
   /// What a clipped command contributes to ∂v_c/∂α (adaptive_controller.hpp).
   LimitedCommandSensitivity limited_command = LimitedCommandSensitivity::zero;
-  StepNormalisation normalisation = StepNormalisation::none;
+  StepNormalisation normalisation = StepNormalisation::none;  ///< how the step is scaled (the file comment)
   /// ε [m] of the cost normalisation.
   Scalar normalisation_scale = Scalar(0.05);
 

@@ -96,6 +96,7 @@ struct MujocoConfig {
     return timestep > 0 ? timestep : control_period / std::ceil(control_period / 1e-3 - 1e-9);
   }
 
+  /// The first out-of-range value, named by its key (none: ok).
   ParamError validate(double control_period) const noexcept {
     ParamError e;
     if (!(e = check_positive("mujoco.floor_friction", floor_friction)).ok()) return e;

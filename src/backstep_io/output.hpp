@@ -37,7 +37,7 @@ struct RunInfo {
 
 /// One metric as metrics.json names it ("position_iae_m_s", ...) and its value.
 struct MetricField {
-  const char* key;
+  const char* key;   ///< the JSON key, with its unit ("position_iae_m_s")
   double value;      ///< non-finite: null in JSON
   bool integer;      ///< written as an integer ("samples")
 };
@@ -46,10 +46,10 @@ struct MetricField {
 /// metrics_to_json writes and simulate_batch's columns are named by.
 std::vector<MetricField> metric_fields(const Metrics& m);
 
-/// The metrics as JSON text:
-/// `{"scenario": ..., "controller": ..., "scalar": ..., "control_period_s": ...,
-///   "metrics": {"position_iae_m_s": ..., ..., "reach_time_s": null if never, ...},
-///   "faults": N}`. Non-finite values are null. `indent` < 0: one line.
+/// The metrics as JSON text: `{"scenario": ..., "controller": ..., "scalar": ...,`
+/// `"control_period_s": ..., "metrics": {"position_iae_m_s": ..., ...,`
+/// `"reach_time_s": null if never, ...}, "faults": N}`. Non-finite values are
+/// null. `indent` < 0: one line.
 std::string metrics_to_json(const Metrics& m, const RunInfo& info, int indent = 2);
 
 /// metrics_to_json() into a file (with a final newline). Throws

@@ -9,8 +9,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'MujocoConfig', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
@@ -346,7 +345,9 @@ class ActuatorParams:
     def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0, stall_torque: typing.SupportsFloat | typing.SupportsIndex = ..., no_load_speed: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         ...
     def active(self) -> bool:
-        ...
+        """
+        True when the lag or the torque-speed limit is on.
+        """
     def limit(self, torque: typing.SupportsFloat | typing.SupportsIndex, wheel_speed: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
         The torque a motor turning at wheel_speed delivers when asked for torque [N m].
@@ -383,13 +384,20 @@ class PlantParams:
     """
     Everything that defines the simulated robot.
     """
-    actuator: ActuatorParams
     def __init__(self, robot: RobotParams = ..., friction: WheelFriction = ..., disturbance: TorqueDisturbance = ..., actuator: ActuatorParams = ...) -> None:
         ...
     def validate(self) -> None:
         """
         Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
         """
+    @property
+    def actuator(self) -> ActuatorParams:
+        """
+        the motors: ActuatorParams
+        """
+    @actuator.setter
+    def actuator(self, arg0: ActuatorParams) -> None:
+        ...
     @property
     def disturbance(self) -> TorqueDisturbance:
         """
@@ -969,13 +977,20 @@ class PhysicalLimits:
     """
     controller.limits.physical: clip the summed torque and dv_c/dt to the traction and tipping limits of `robot` (its com_height, caster_offset, friction_coefficient).
     """
-    enabled: bool
     def __init__(self, enabled: bool = False, robot: RobotParams = ...) -> None:
         ...
     def validate(self) -> None:
         """
         Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
         """
+    @property
+    def enabled(self) -> bool:
+        """
+        whether the limits apply (off by default)
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
+        ...
     @property
     def robot(self) -> RobotParams:
         """
@@ -992,10 +1007,14 @@ class TorqueSumRange:
         ...
     @property
     def hi(self) -> float:
-        ...
+        """
+        the highest tau_R + tau_L [N m]
+        """
     @property
     def lo(self) -> float:
-        ...
+        """
+        the lowest tau_R + tau_L [N m]
+        """
 class TractionLimits:
     """
     The summed wheel torque that keeps the caster and the wheels on the floor and the wheels from slipping (traction_limits.hpp). Raises ValueError for a robot that cannot stand on its supports.
@@ -2001,7 +2020,9 @@ class PoseFilterParams:
     def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def time_constant(self) -> float:
         """
@@ -2030,7 +2051,9 @@ class SensorParams:
         True when the controller sees the true state.
         """
     def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
+        """
+        Raise ValueError naming the key if a setting is out of range (the delay must be a whole number of control periods).
+        """
     @property
     def blackout(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -2089,7 +2112,9 @@ class SensorParams:
         ...
     @property
     def seed(self) -> int:
-        ...
+        """
+        of the noise and the dropouts
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -2120,6 +2145,52 @@ class SensorModel:
         """
         The dead-reckoned pose.
         """
+class MujocoConfig:
+    """
+    What only a physics engine has (the `mujoco:` section, backstep.mujoco).
+    """
+    def __init__(self) -> None:
+        ...
+    def engine_timestep(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The step the engine takes [s]: timestep, or the longest divisor of the control period <= 1 ms.
+        """
+    def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the key if a value is out of range.
+        """
+    @property
+    def floor_friction(self) -> float:
+        """
+        mu, sliding friction between the wheels and the floor
+        """
+    @floor_friction.setter
+    def floor_friction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def payload_mass(self) -> float:
+        """
+        [kg] a point mass fixed to the chassis; 0 = none
+        """
+    @payload_mass.setter
+    def payload_mass(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def payload_offset(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [m] its position from A: [forward, left, up]
+        """
+    @payload_offset.setter
+    def payload_offset(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def timestep(self) -> float:
+        """
+        the engine's step [s], a divisor of the control period; 0: auto
+        """
+    @timestep.setter
+    def timestep(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ScenarioConfig:
     """
     A whole scenario, as a YAML file describes it. Fields are editable; build one with load_scenario(path), paper_scenario(name) or ScenarioConfig().
@@ -2179,6 +2250,14 @@ class ScenarioConfig:
         """
     @initial_velocity.setter
     def initial_velocity(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def mujoco(self) -> MujocoConfig:
+        """
+        the physics engine's settings (backstep.mujoco only)
+        """
+    @mujoco.setter
+    def mujoco(self, arg0: MujocoConfig) -> None:
         ...
     @property
     def name(self) -> str:
@@ -2442,6 +2521,93 @@ class ScenarioRunFloat:
         """
         [x, y, theta, v, omega] now
         """
+class RecordedRun:
+    """
+    The log of a closed loop run outside the core (e.g. against a physics engine), with the same attributes as ScenarioRun: its metrics, metrics_json and write_log_csv are the core's. Optional extra columns follow the core's in log.csv.
+    """
+    def __init__(self, config: ScenarioConfig, controller: str, log: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], faults: typing.SupportsInt | typing.SupportsIndex = 0, extra_columns: collections.abc.Sequence[str] = [], extra_units: collections.abc.Sequence[str] = [], extra: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, engine: str = '') -> None:
+        """
+        Copy a (rows x log_columns) log in the columns of log_column_names (and a (rows x k) array of extra columns). Raises ValueError for a shape that does not fit.
+        """
+    def __repr__(self) -> str:
+        ...
+    def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
+        """
+        The metrics of the log (the core's).
+        """
+    def metrics_json(self, indent: typing.SupportsInt | typing.SupportsIndex = -1) -> str:
+        """
+        The metrics as the CLI's metrics.json text.
+        """
+    def write_log_csv(self, path: os.PathLike | str | bytes) -> None:
+        """
+        The log as the CLI's log.csv, the extra columns after the core's.
+        """
+    @property
+    def config(self) -> ScenarioConfig:
+        """
+        A copy of the scenario it ran.
+        """
+    @property
+    def controller(self) -> str:
+        """
+        The controller's name.
+        """
+    @property
+    def done(self) -> bool:
+        """
+        True once every period of the scenario is logged.
+        """
+    @property
+    def engine(self) -> str:
+        """
+        what the loop ran against (e.g. 'mujoco 4.0.1')
+        """
+    @property
+    def extra_columns(self) -> list[str]:
+        """
+        Names of the columns after the core's.
+        """
+    @property
+    def extra_log(self) -> numpy.ndarray:
+        """
+        The extra columns: a read-only (rows x len(extra_columns)) array.
+        """
+    @property
+    def extra_units(self) -> list[str]:
+        """
+        Units of those columns.
+        """
+    @property
+    def faults(self) -> int:
+        """
+        Controller periods that faulted.
+        """
+    @property
+    def log(self) -> numpy.ndarray:
+        """
+        The log: a read-only (rows x log_columns) array, columns log_column_names.
+        """
+    @property
+    def periods(self) -> int:
+        """
+        Control periods the scenario lasts.
+        """
+    @property
+    def rows(self) -> int:
+        """
+        Rows logged so far.
+        """
+    @property
+    def scalar(self) -> str:
+        """
+        Always 'double'.
+        """
+    @property
+    def scenario(self) -> str:
+        """
+        The scenario's name.
+        """
 class BatchRuns:
     """
     The runs of one run_batch call (backstep.simulate_batch wraps it in a BatchResult).
@@ -2457,13 +2623,15 @@ class BatchRuns:
         Every metric as one array (keys as simulate()'s metrics; integers for samples), plus 'faults'.
         """
     @property
-    def batched(self) -> numpy.typing.NDArray[numpy.bool_]:
+    def batched(self) -> numpy.typing.NDArray[numpy.bool]:
         """
         Per run: True when the SIMD kernel ran it, False when the scalar core did.
         """
     @property
     def controllers(self) -> list[str]:
-        ...
+        """
+        Per run: the controller's name.
+        """
     @property
     def kernel(self) -> str:
         """
@@ -2471,7 +2639,9 @@ class BatchRuns:
         """
     @property
     def scenarios(self) -> list[str]:
-        ...
+        """
+        Per run: the scenario's name.
+        """
 def backstepping_params(scenario: ScenarioConfig) -> BacksteppingParams:
     """
     The back-stepping parameters of a scenario's controller.
