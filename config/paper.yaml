@@ -7,7 +7,7 @@
 # scenario file, written like the CLI's `--set KEY=VALUE` (keys: `backstep keys`).
 title: "Fixed vs adaptive back-stepping gains: the paper's Section VI, reproduced"
 
-scenarios:                      # the paper's four (MATH.md "Reference trajectories")
+scenarios:                      # the paper's four (docs/theory.md section 4)
   - scenarios/linear.yaml
   - scenarios/sinusoidal.yaml
   - scenarios/rectangular.yaml
@@ -26,3 +26,6 @@ gain_sets:
     controller.gains.k_theta: 2
 
 overrides: {}                   # applied to every run first, e.g. {duration: 5} for a quick look
+
+mujoco: true                    # every run again on MuJoCo beside the plant, when backstep.mujoco's
+                                # extra is installed (`make demo` installs it): a section of report.md

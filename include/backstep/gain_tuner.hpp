@@ -1,5 +1,5 @@
 // Floor 3: online gradient-descent tuning of Kanayama's gains (paper eqs.
-// 18–36 as corrected in MATH.md "Adaptive gain tuning").
+// 18–36 as corrected in docs/theory.md section 7).
 //
 // Cost J = ½ e_pᵀ Γ e_p, gains α = [K_x, K_y, K_θ]. The error measured at
 // step k responds to the gains through the command of step k−1:
@@ -22,15 +22,25 @@
 // ρ = ‖(e_pos/δ_pos, e_θ/δ_θ)‖, s = max(0, 1 − 1/ρ), so errors the size of
 // the noise move nothing and large ones adapt at the full rate, with no
 // jump at the zone's edge (off when δ = 0).
+//
+// With `normalisation: cost` the gradient is computed with G scaled to the
+// size of the kinematic one (‖G‖_F = √2 T: only G's direction counts, so a
+// network whose G is a fraction of the plant's needs no rates of its own)
+// and divided by ε² + e_x² + e_y² + (ℓ e_θ)² (ℓ = 1 m): ∂J/∂α grows with
+// the square of the error, so without this the adaptation is ten times
+// slower from a 0.3 m offset than from a 1 m one, and a rate tuned on one
+// set of paths suits no other. ε (normalisation_scale) is the error below
+// which the step shrinks again (with the error's square).
 #pragma once
 
 #include "backstep/kanayama.hpp"
 
 namespace backstep {
 
+/// Which gradient of the cost the tuner descends.
 enum class GradientForm : std::uint8_t {
   paper,  ///< −e_pᵀ Γ T_e Jac_v ∂v_c/∂α (paper eq. 27, with Γ placed correctly)
-  full,   ///< plus the ∂T_e/∂θ term (MATH.md); the default
+  full,   ///< plus the ∂T_e/∂θ term (docs/theory.md 7.2); the default
 };
 
 /// ∂v_c/∂α of a command component that a speed or rate limit clipped.
@@ -41,6 +51,13 @@ enum class LimitedCommandSensitivity : std::uint8_t {
            ///< the adaptation (with pose noise 5 mm it tripled the clipped periods of the circle's start)
 };
 
+/// How the gradient step is scaled (the file comment).
+enum class StepNormalisation : std::uint8_t {
+  none,  ///< ΔK = −η ∂J/∂K (the paper's; the default)
+  cost,  ///< ΔK = −η ∂J/∂K(Ĝ) / (ε² + ‖e‖²), Ĝ = G √2 T / ‖G‖_F: one rate for every path and either G
+};
+
+/// How the gain tuner adapts (the `controller.adaptive.*` keys).
 template <class Scalar>
 struct GainTunerParams {
   Vec3<Scalar> cost_weights = Vec3<Scalar>(Scalar(1), Scalar(50), Scalar(1));  ///< γx, γy, γθ
@@ -50,7 +67,9 @@ struct GainTunerParams {
   /// Which gains adapt: K_x is frozen by default, as in the paper (it only grows).
   Eigen::Matrix<bool, 3, 1> adapt = Eigen::Matrix<bool, 3, 1>(false, true, true);
   Vec3<Scalar> k_min = Vec3<Scalar>(Scalar(0.1), Scalar(1), Scalar(0.5));   ///< > 0
+  /// upper bounds of the projection
   Vec3<Scalar> k_max = Vec3<Scalar>(Scalar(10), Scalar(400), Scalar(80));
+  /// the paper's gradient or the full one (the default)
   GradientForm gradient = GradientForm::full;
   /// g₀: gradients much larger than this are scaled towards a step of η g₀;
   /// keeps a learning rate that suits small errors from exploding on the
@@ -69,7 +88,11 @@ struct GainTunerParams {
   Vec2<Scalar> dead_zone = Vec2<Scalar>::Zero();
   /// What a clipped command contributes to ∂v_c/∂α (adaptive_controller.hpp).
   LimitedCommandSensitivity limited_command = LimitedCommandSensitivity::zero;
+  StepNormalisation normalisation = StepNormalisation::none;  ///< how the step is scaled (the file comment)
+  /// ε [m] of the cost normalisation.
+  Scalar normalisation_scale = Scalar(0.05);
 
+  /// The first parameter out of range, named by its key, or no error.
   ParamError validate() const noexcept {
     ParamError e;
     const char* gk[3] = {"controller.adaptive.cost_weights[0]", "controller.adaptive.cost_weights[1]",
@@ -92,11 +115,12 @@ struct GainTunerParams {
     if (min_damping > Scalar(5)) return {"controller.adaptive.min_damping", double(min_damping), "in [0, 5]"};
     if (!(e = check_nonnegative("controller.adaptive.dead_zone[0]", dead_zone[0])).ok()) return e;
     if (!(e = check_nonnegative("controller.adaptive.dead_zone[1]", dead_zone[1])).ok()) return e;
+    if (!(e = check_positive("controller.adaptive.normalisation_scale", normalisation_scale)).ok()) return e;
     return check_nonnegative("controller.adaptive.leakage", leakage);
   }
 };
 
-/// G for perfect velocity tracking over one period T (MATH.md): the robot
+/// G for perfect velocity tracking over one period T (docs/theory.md 8.1): the robot
 /// moves at [v_c, ω_c] for T, so T_e ∂q/∂v_c = T [[1,0],[0,0],[0,1]] in the
 /// frame of the heading at the start of the period.
 template <class Scalar>
@@ -118,6 +142,7 @@ Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, const HeadingRotation<S
   return out;
 }
 
+/// The same for a heading change given as an angle [rad].
 template <class Scalar>
 Mat32<Scalar> rotate_sensitivity(const Mat32<Scalar>& G, Scalar heading_change) noexcept {
   return rotate_sensitivity(G, HeadingRotation<Scalar>::of(heading_change));
@@ -147,9 +172,12 @@ Vec3<Scalar> cost_gradient(const Vec3<Scalar>& e, const Mat32<Scalar>& G, const 
   return (weighted * de_dvc * dvc_dalpha).transpose();
 }
 
+/// Online gradient descent on Kanayama's gains, with projection, normalisation and the damping floor
+/// (docs/theory.md 7.3).
 template <class Scalar>
 class GainTuner {
  public:
+  /// Validates params and that the initial gains lie within [k_min, k_max] (throws InvalidParameter).
   explicit GainTuner(const GainTunerParams<Scalar>& params = {},
                      const KanayamaGains<Scalar>& initial = KanayamaGains<Scalar>{})
       : p_((throw_if_invalid(params.validate()), params)) {
@@ -161,6 +189,7 @@ class GainTuner {
     reset(initial);
   }
 
+  /// Back to the initial gains, the gradient zero.
   void reset(const KanayamaGains<Scalar>& initial) noexcept {
     nominal_ = initial.vector();
     gains_ = nominal_;
@@ -173,7 +202,19 @@ class GainTuner {
   Status step(const Vec3<Scalar>& error, const Mat32<Scalar>& G, const Mat23<Scalar>& dvc_dalpha, Scalar dt) noexcept {
     if (!valid_dt(dt)) return Status::fault_invalid_dt;
     if (!all_finite(error) || !all_finite(G) || !all_finite(dvc_dalpha)) return Status::fault_invalid_input;
-    Vec3<Scalar> g = cost_gradient(error, G, dvc_dalpha, p_.cost_weights, p_.gradient);
+    Vec3<Scalar> g;
+    if (p_.normalisation == StepNormalisation::cost) {
+      // Ĝ of the file comment; a G far smaller than the kinematic one (a
+      // network that has not learnt yet) is scaled by at most 100.
+      const Scalar reference = std::sqrt(Scalar(2)) * dt;
+      const Scalar size = std::max(G.norm(), Scalar(0.01) * reference);
+      const Scalar e2 = error.squaredNorm();
+      const Scalar eps = p_.normalisation_scale;
+      g = cost_gradient(error, Mat32<Scalar>(G * (reference / size)), dvc_dalpha, p_.cost_weights, p_.gradient) /
+          (eps * eps + e2);
+    } else {
+      g = cost_gradient(error, G, dvc_dalpha, p_.cost_weights, p_.gradient);
+    }
     if (!all_finite(g)) return Status::fault_invalid_input;
     gradient_ = g;
     if (p_.gradient_scale > Scalar(0)) g /= (Scalar(1) + g.norm() / p_.gradient_scale);
@@ -193,18 +234,24 @@ class GainTuner {
 
   /// What step() changes, to undo a step whose period then faulted.
   struct State {
-    Vec3<Scalar> gains, gradient;
+    Vec3<Scalar> gains;     ///< [K_x, K_y, K_θ]
+    Vec3<Scalar> gradient;  ///< ∂J/∂α of the last step
   };
+  /// The gains and the last gradient, to restore after a faulted period.
   State state() const noexcept { return {gains_, gradient_}; }
+  /// Undo the steps since state() returned s.
   void restore(const State& s) noexcept {
     gains_ = s.gains;
     gradient_ = s.gradient;
   }
 
+  /// The current gains.
   KanayamaGains<Scalar> gains() const noexcept { return KanayamaGains<Scalar>::from_vector(gains_); }
+  /// The current gains as [K_x, K_y, K_θ].
   const Vec3<Scalar>& gain_vector() const noexcept { return gains_; }
   /// ∂J/∂α of the last valid step (before normalisation).
   const Vec3<Scalar>& last_gradient() const noexcept { return gradient_; }
+  /// The parameters it was built with.
   const GainTunerParams<Scalar>& params() const noexcept { return p_; }
 
  private:

@@ -40,10 +40,13 @@ enum class LatencyPredictor : std::uint8_t { commands, model };
 template <class Scalar>
 struct LatencyCompensation {
   Scalar delay = Scalar(0);  ///< [s]; 0 = off
+  /// how the state is predicted over the delay
   LatencyPredictor predictor = LatencyPredictor::model;
   Scalar correction_time_constant = Scalar(0.1);  ///< [s] of the model-error filter (`model`); 0 = unfiltered
   RobotParams<Scalar> robot;  ///< the nominal robot the `model` predictor integrates (the builder fills it)
 
+  /// The first parameter out of range, named by its key (the robot too when the
+  /// model predicts), or no error.
   ParamError validate() const noexcept {
     ParamError e = check_nonnegative("controller.latency_compensation.delay", delay);
     if (!e.ok()) return e;
@@ -60,12 +63,15 @@ class RingBuffer {
  public:
   static_assert(Capacity > 0, "a RingBuffer needs room for one value");
 
+  /// Forget every value.
   void clear() noexcept { size_ = 0, next_ = 0; }
+  /// Add x as the newest (the oldest is dropped when full).
   void push(const T& x) noexcept {
     values_[std::size_t(next_)] = x;
     next_ = (next_ + 1) % Capacity;
     if (size_ < Capacity) ++size_;
   }
+  /// Values held (at most Capacity).
   int size() const noexcept { return size_; }
   /// i = 0: the newest; i < size().
   const T& back(int i) const noexcept { return values_[std::size_t((next_ - 1 - i + 2 * Capacity) % Capacity)]; }
@@ -79,14 +85,18 @@ class RingBuffer {
 template <class Scalar, int Capacity>
 class CommandHistory {
  public:
+  /// One period's output: the command, the torque and how long they were held.
   struct Entry {
     Vec2<Scalar> command = Vec2<Scalar>::Zero();  ///< [v_c, ω_c]
     Vec2<Scalar> torque = Vec2<Scalar>::Zero();   ///< [τ_R, τ_L] [N m]
     Scalar dt = Scalar(0);                        ///< how long it was held [s]
   };
 
+  /// Forget every period.
   void clear() noexcept { ring_.clear(); }
+  /// Record the output held over the period that starts now.
   void push(const Entry& e) noexcept { ring_.push(e); }
+  /// Periods held (at most Capacity).
   int size() const noexcept { return ring_.size(); }
 
   /// Calls f(entry, duration) for the periods of the last `horizon` seconds,
@@ -123,12 +133,14 @@ class CommandHistory {
 template <class Scalar, int Capacity = 256>
 class LatencyCompensatedController final : public Controller<Scalar> {
  public:
+  /// The history of commands and torques it predicts from.
   using History = CommandHistory<Scalar, Capacity>;
 
   /// Throws InvalidParameter for a negative delay or an invalid robot; takes ownership.
   LatencyCompensatedController(std::unique_ptr<Controller<Scalar>> inner, const LatencyCompensation<Scalar>& p)
       : inner_((throw_if_invalid(p.validate()), std::move(inner))), p_(p), model_(p.robot) {}
 
+  /// The inner controller's step on the measured pose predicted over the delay; records the command.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     PlantState<Scalar> predicted = measured;
@@ -183,8 +195,11 @@ class LatencyCompensatedController final : public Controller<Scalar> {
   }
   const char* name() const noexcept override { return inner_->name(); }
 
+  /// The wrapped controller.
   const Controller<Scalar>& inner() const noexcept { return *inner_; }
+  /// The wrapped controller, writable.
   Controller<Scalar>& inner() noexcept { return *inner_; }
+  /// The delay it compensates.
   const LatencyCompensation<Scalar>& params() const noexcept { return p_; }
   /// The filtered model error added to the predicted velocity [m/s, rad/s].
   const Vec2<Scalar>& velocity_correction() const noexcept { return correction_; }
