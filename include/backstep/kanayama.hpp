@@ -67,6 +67,7 @@ struct VelocityLimits {
   Scalar jerk_max = std::numeric_limits<Scalar>::infinity();          ///< |v̈_c| [m/s³]
   Scalar angular_jerk_max = std::numeric_limits<Scalar>::infinity();  ///< |ω̈_c| [rad/s³]
 
+  /// Whether either jerk limit is finite.
   bool jerk_limited() const noexcept {
     return jerk_max < std::numeric_limits<Scalar>::infinity() || angular_jerk_max < std::numeric_limits<Scalar>::infinity();
   }
@@ -95,6 +96,7 @@ struct PostureGains {
   Scalar position_tolerance = Scalar(0.003);  ///< ρ [m] within which (with the heading) the goal is reached
   Scalar heading_tolerance = Scalar(0.005);   ///< |e_θ| [rad] within which (with ρ) the goal is reached
 
+  /// The first invalid gain, naming its key.
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_positive("controller.posture.k_rho", k_rho)).ok()) return e;

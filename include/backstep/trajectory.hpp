@@ -226,6 +226,7 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
   Scalar end_time() const noexcept { return pts_.back().t; }
   /// The waypoints, as given.
   const std::vector<Waypoint<Scalar>>& waypoints() const noexcept { return pts_; }
+  /// Which way the robot faces (as constructed).
   Motion motion() const noexcept { return motion_; }
   /// Whether segment i (from waypoint i to i + 1) is driven backwards.
   bool reversed(std::size_t i) const noexcept { return i < reverse_.size() && reverse_[i] != 0; }

@@ -30,8 +30,10 @@ struct WatchdogParams {
   RobotParams<Scalar> model;       ///< the nominal robot the braking torque is computed for
   Scalar torque_max = Scalar(10);  ///< per-wheel |τ| [N m]
 
+  /// Whether a timeout is set.
   bool enabled() const noexcept { return timeout < std::numeric_limits<Scalar>::infinity(); }
 
+  /// The first invalid parameter, naming its key.
   ParamError validate() const noexcept {
     if (!(timeout > Scalar(0))) return {"controller.watchdog.timeout", double(timeout), "> 0 [s] (or .inf: off)"};
     ParamError e;
@@ -42,11 +44,14 @@ struct WatchdogParams {
   }
 };
 
+/// Any controller, with the brake of the file comment around it.
 template <class Scalar>
 class WatchdogController final : public Controller<Scalar> {
  public:
+  /// What the watchdog does: pass through, brake open loop, or hold at rest.
   enum class Mode : std::uint8_t { tracking, braking, holding };
 
+  /// Validates (throws InvalidParameter) and evaluates the nominal M̄, N, F̄, B̄⁻¹ once.
   WatchdogController(std::unique_ptr<Controller<Scalar>> inner, const WatchdogParams<Scalar>& p)
       : inner_(std::move(inner)), p_((throw_if_invalid(p.validate()), p)) {
     const ReducedDynamics<Scalar> model(p.model, WheelFriction<Scalar>{});
@@ -56,6 +61,7 @@ class WatchdogController final : public Controller<Scalar> {
     B_inv_ = model.input_matrix().inverse();
   }
 
+  /// One period. Real-time safe.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     if (!valid_dt(dt)) return inner_->step(ref, measured, dt, out);
@@ -75,19 +81,25 @@ class WatchdogController final : public Controller<Scalar> {
     return missing(dt, out, inner_->step(ref, measured, dt, out));
   }
 
+  /// The wrapped controller's reset, and tracking again.
   void reset(const PlantState<Scalar>& measured) noexcept override {
     inner_->reset(measured);
     mode_ = Mode::tracking;
     since_valid_ = Scalar(0);
     estimate_ = all_finite(measured) ? Vec2<Scalar>(measured.template tail<2>()) : Vec2<Scalar>::Zero();
   }
+  /// The wrapped controller's name.
   const char* name() const noexcept override { return inner_->name(); }
 
+  /// The current mode.
   Mode mode() const noexcept { return mode_; }
   /// The velocity estimate [v̂, ω̂] the brake works from.
   const Vec2<Scalar>& estimate() const noexcept { return estimate_; }
+  /// The parameters it was built with.
   const WatchdogParams<Scalar>& params() const noexcept { return p_; }
+  /// The wrapped controller.
   const Controller<Scalar>& inner() const noexcept { return *inner_; }
+  /// The wrapped controller.
   Controller<Scalar>& inner() noexcept { return *inner_; }
 
  private:
