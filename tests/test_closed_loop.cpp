@@ -18,13 +18,15 @@ struct Expected {
 
 // Measured with the fixed-gain controller in double: final errors 1.2e-10,
 // 9.9e-4 (the sinusoid's curvature keeps a small lag), 4.6e-4, 1.1e-4 m;
-// reach times 1.96, 0.63, 23.4 (the last corner), 2.53 s. The bounds leave a
-// margin of about 2×. Float's round-off floor is near 5e-5 m.
+// steady RMS 2.4e-9, 8.7e-4, 0.045, 1.1e-4 m; reach times 1.96, 0.63, 23.4
+// (the last corner), 2.53 s. The bounds are about 2× those (the README's
+// figures themselves are held to their printed digits by test_readme_figures).
+// Float's round-off floor is near 5e-5 m.
 constexpr Expected kExpected[] = {
-    {"linear", 1e-6, 1e-6, 2.5},
-    {"sinusoidal", 2e-3, 2e-3, 1.5},
+    {"linear", 2.5e-10, 5e-9, 2.5},
+    {"sinusoidal", 2e-3, 2e-3, 1.3},
     {"rectangular", 1e-3, 0.1, 26.0},  // corners are heading jumps: the last one falls in the steady window
-    {"circular", 3e-4, 3e-4, 3.5},
+    {"circular", 2.5e-4, 2.5e-4, 3.5},
 };
 
 TYPED_TEST(ClosedLoop, FixedGainsConvergeOnThePaperScenarios) {
@@ -56,6 +58,39 @@ TEST(ClosedLoop, FloatTracksDouble) {
     const double iae_d = d.simulation().metrics().position_iae, iae_f = f.simulation().metrics().position_iae;
     EXPECT_NEAR(iae_f / iae_d, 1.0, 1e-3) << name;
   }
+}
+
+// Simulation::metrics() is the metrics of its own log: recomputed here from
+// the rows by the definitions (rectangle rule over T, the 5 cm reach band,
+// the last 20 % of the run, the saturation bit of each row's status).
+TEST(ClosedLoop, MetricsAreThoseOfTheLog) {
+  ScenarioConfig s = paper_scenario("rectangular");
+  s.controller.backstepping.wheel_pd.torque_max = 4;  // some rows saturate
+  ScenarioRun<double> run(s, "fixed");
+  run.simulation().run();
+  const auto& log = run.simulation().log();
+  const double T = s.control_period, duration = T * double(log.size());
+  double iae = 0, ise = 0, steady = 0, effort = 0, last_above = -1;
+  long steady_n = 0, saturated = 0;
+  for (const auto& r : log) {
+    const double e = std::hypot(r.e_x, r.e_y);
+    iae += e * T;
+    ise += e * e * T;
+    if (r.t >= 0.8 * duration - 1e-9) steady += e * e, ++steady_n;
+    if (e >= 0.05) last_above = r.t;
+    effort += (r.tau_r * r.tau_r + r.tau_l * r.tau_l) * T;
+    saturated += has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated);
+  }
+  const Metrics m = run.simulation().metrics();
+  EXPECT_NEAR(m.position_iae, iae, 1e-12 * iae);
+  EXPECT_NEAR(m.position_ise, ise, 1e-12 * ise);
+  EXPECT_NEAR(m.position_steady_rms, std::sqrt(steady / double(steady_n)), 1e-12);
+  EXPECT_EQ(steady_n, long(log.size()) / 5);
+  EXPECT_NEAR(m.reach_time, last_above + T, 1e-9);
+  EXPECT_EQ(m.reach_threshold, 0.05);
+  EXPECT_NEAR(m.effort, effort, 1e-12 * effort);
+  EXPECT_GT(saturated, 0);
+  EXPECT_EQ(m.saturated_fraction, double(saturated) / double(log.size()));
 }
 
 TEST(ClosedLoop, LogRowsAreTheContract) {
