@@ -168,6 +168,194 @@ TEST(TunerBehaviour, FrozenGainsDoNotMoveAndDampingIsKept) {
   EXPECT_EQ(t.gain_vector(), before);
 }
 
+// GainTuner::step against the formula of gain_tuner.hpp, written out
+// element by element here (not through cost_gradient):
+//   g = ∂J/∂α = Σ_i γ_i e_i Σ_c (−G + d e₃ᵀ G)_{ic} (∂v_c/∂α)_{cj},  d = [e_y, −e_x, 0]
+//   α ← clip(α − m ⊙ (η ⊙ g / (1 + ‖g‖/g₀) + σ dt (α − α₀)), K_min, K_max)
+// Every term is on in some trials and off in others; the damping floor is
+// off here (its own test below).
+struct TunerCase {
+  GainTunerParams<double> p;
+  Vec3<double> alpha0, alpha, e;
+  Mat32<double> G;
+  Mat23<double> dvc;
+  double dt;
+};
+
+Vec3<double> formula_gradient(const TunerCase& c) {
+  const Vec3<double> d(c.e[1], -c.e[0], 0);
+  Vec3<double> g = Vec3<double>::Zero();
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i)
+      for (int col = 0; col < 2; ++col) {
+        const double de = -c.G(i, col) + (c.p.gradient == GradientForm::full ? d[i] * c.G(2, col) : 0.0);
+        g[j] += c.p.cost_weights[i] * c.e[i] * de * c.dvc(col, j);
+      }
+  return g;
+}
+
+Vec3<double> formula_step(const TunerCase& c) {
+  Vec3<double> g = formula_gradient(c);
+  if (c.p.gradient_scale > 0) g /= 1 + g.norm() / c.p.gradient_scale;
+  Vec3<double> next = c.alpha;
+  for (int i = 0; i < 3; ++i) {
+    if (!c.p.adapt[i]) continue;
+    next[i] -= c.p.learning_rate[i] * g[i] + c.p.leakage * c.dt * (c.alpha[i] - c.alpha0[i]);
+    next[i] = std::min(std::max(next[i], c.p.k_min[i]), c.p.k_max[i]);
+  }
+  return next;
+}
+
+TEST(TunerLaw, OneStepIsTheDocumentedFormula) {
+  test::Rng rng(41);
+  int clipped = 0, normalised = 0, leaking = 0, masked = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    TunerCase c;
+    c.p.min_damping = 0;
+    for (int i = 0; i < 3; ++i) {
+      c.p.cost_weights[i] = rng.uniform(0, 50);
+      c.p.learning_rate[i] = rng.uniform(0, 300);
+      c.p.adapt[i] = rng.uniform(0, 1) < 0.7;
+      c.p.k_min[i] = rng.uniform(0.1, 2);
+      c.p.k_max[i] = c.p.k_min[i] + rng.uniform(1, 100);
+      c.alpha0[i] = rng.uniform(c.p.k_min[i], c.p.k_max[i]);
+      c.e[i] = rng.uniform(-1, 1);
+    }
+    c.p.gradient = trial % 2 ? GradientForm::full : GradientForm::paper;
+    c.p.gradient_scale = trial % 3 ? rng.uniform(0.01, 2) : 0.0;
+    c.p.leakage = trial % 5 ? rng.uniform(0.1, 20) : 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 2; ++j) c.G(i, j) = rng.uniform(-0.02, 0.02), c.dvc(j, i) = rng.uniform(-2, 2);
+    c.dt = rng.uniform(0.001, 0.05);
+    GainTuner<double> t(c.p, KanayamaGains<double>::from_vector(c.alpha0));
+    // Move away from α₀ first (leakage acts on α − α₀), with some other error.
+    Vec3<double> e0(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    ASSERT_FALSE(is_fault(t.step(e0, c.G, c.dvc, c.dt)));
+    c.alpha = t.gain_vector();
+    const Vec3<double> expected = formula_step(c);
+    const Status s = t.step(c.e, c.G, c.dvc, c.dt);
+    ASSERT_FALSE(is_fault(s));
+    for (int i = 0; i < 3; ++i)
+      ASSERT_NEAR(t.gain_vector()[i], expected[i], 1e-12 * (1 + std::abs(expected[i]))) << "trial " << trial << " gain " << i;
+    EXPECT_TRUE(t.last_gradient().isApprox(formula_gradient(c), 1e-12) || formula_gradient(c).norm() < 1e-300);
+    // The status says whether the projection acted.
+    Vec3<double> unclipped = c.alpha;
+    {
+      TunerCase wide = c;
+      wide.p.k_min.setConstant(-1e300);
+      wide.p.k_max.setConstant(1e300);
+      unclipped = formula_step(wide);
+    }
+    const bool any_clip = unclipped != expected;
+    EXPECT_EQ(has(s, Status::gains_clipped), any_clip) << trial;
+    clipped += any_clip;
+    normalised += c.p.gradient_scale > 0;
+    leaking += c.p.leakage > 0 && c.alpha != c.alpha0;
+    masked += !c.p.adapt.all();
+  }
+  // Each branch was taken often enough to matter.
+  EXPECT_GT(clipped, 100);
+  EXPECT_GT(normalised, 1000);
+  EXPECT_GT(leaking, 1000);
+  EXPECT_GT(masked, 1000);
+}
+
+// With zero error there is no gradient, and leakage σ pulls the adapted
+// gains back to α₀: α − α₀ shrinks by (1 − σ dt) each step, e^{−σ t} over
+// time t; frozen gains stay where they are.
+TEST(TunerLaw, LeakageReturnsTheGainsToTheInitialOnesAtRateSigma) {
+  GainTunerParams<double> p;
+  p.leakage = 0.5;                         // [1/s]
+  p.learning_rate << 0, 2000, 200;
+  p.min_damping = 0;
+  const KanayamaGains<double> initial{1, 55, 15};
+  GainTuner<double> t(p, initial);
+  const Mat32<double> G = kinematic_sensitivity(0.01);
+  const Vec3<double> e(0.3, -0.4, 0.2);
+  for (int k = 0; k < 50; ++k) t.step(e, G, command_gain_sensitivity(e, 0.5), 0.01);
+  const Vec3<double> moved = t.gain_vector() - initial.vector();
+  ASSERT_GT(std::abs(moved[1]), 1.0);
+  ASSERT_GT(std::abs(moved[2]), 0.1);
+  const double dt = 0.01;
+  const Vec3<double> zero = Vec3<double>::Zero();
+  Vec3<double> before = moved;
+  for (int k = 0; k < 200; ++k) {  // 2 s = 1/σ
+    ASSERT_EQ(t.step(zero, G, command_gain_sensitivity(zero, 0.5), dt), Status::ok);
+    const Vec3<double> now = t.gain_vector() - initial.vector();
+    EXPECT_NEAR(now[1], (1 - p.leakage * dt) * before[1], 1e-12 * std::abs(before[1]));
+    EXPECT_NEAR(now[2], (1 - p.leakage * dt) * before[2], 1e-12 * std::abs(before[2]));
+    EXPECT_EQ(now[0], 0.0);  // K_x frozen
+    before = now;
+  }
+  const Vec3<double> after = t.gain_vector() - initial.vector();
+  EXPECT_NEAR(after[1] / moved[1], std::exp(-1.0), 2e-3);  // (1 − σ dt)^200 = e^{−1} (1 − 1.25e-3)
+  EXPECT_NEAR(after[2] / moved[2], std::exp(-1.0), 2e-3);
+  // Without leakage the gains stay put when the error is zero.
+  p.leakage = 0;
+  GainTuner<double> still(p, initial);
+  for (int k = 0; k < 50; ++k) still.step(e, G, command_gain_sensitivity(e, 0.5), 0.01);
+  const Vec3<double> held = still.gain_vector();
+  for (int k = 0; k < 100; ++k) still.step(zero, G, command_gain_sensitivity(zero, 0.5), dt);
+  EXPECT_EQ(still.gain_vector(), held);
+}
+
+// g₀ bounds the step: |Δα_i| ≤ η_i g₀ however large the gradient; the step
+// is η g / (1 + ‖g‖/g₀) for small and large gradients alike.
+TEST(TunerLaw, GradientScaleBoundsTheStep) {
+  GainTunerParams<double> p;
+  p.gradient_scale = 0.01;
+  p.min_damping = 0;
+  p.k_min.setConstant(1e-3);
+  p.k_max.setConstant(1e6);
+  const KanayamaGains<double> initial{1, 55, 15};
+  const Mat32<double> G = kinematic_sensitivity(0.01);
+  for (const double size : {1e-2, 1.0, 10.0, 1e3}) {
+    const Vec3<double> e = size * Vec3<double>(0.3, -0.4, 0.2);
+    const Mat23<double> dvc = command_gain_sensitivity(e, 0.5);
+    GainTuner<double> scaled(p, initial);
+    scaled.step(e, G, dvc, 0.01);
+    const Vec3<double> g = scaled.last_gradient();  // reported before normalisation
+    EXPECT_EQ(g, cost_gradient(e, G, dvc, p.cost_weights, p.gradient));
+    const Vec3<double> ds = scaled.gain_vector() - initial.vector();
+    for (int i = 1; i < 3; ++i) {
+      const double raw = -p.learning_rate[i] * g[i];
+      EXPECT_NEAR(ds[i], raw / (1 + g.norm() / p.gradient_scale), 1e-12) << size;
+      EXPECT_LE(std::abs(ds[i]), p.learning_rate[i] * p.gradient_scale * (1 + 1e-12)) << size;
+    }
+  }
+}
+
+// The damping floor K_θ ≥ 2 ζ_min √K_y: K_θ is raised to it; when K_θ is
+// frozen or at K_max, K_y is lowered to (K_θ / 2ζ_min)² instead.
+TEST(TunerLaw, DampingFloorRaisesKthetaOrCapsKy) {
+  GainTunerParams<double> p;
+  p.min_damping = 1.5;
+  p.learning_rate << 0, 1e5, 0;  // moves K_y only
+  const KanayamaGains<double> initial{1, 20, 15};  // ζ = 15 / (2√20) = 1.68
+  const Mat32<double> G = kinematic_sensitivity(0.01);
+  // ∂J/∂K_y = T v_r e_y (γx e_x e_y − γy e_x e_y − γθ e_θ) = −0.0115 here: K_y rises to K_max = 400.
+  const Vec3<double> push(0.2, 0.5, -0.3);
+  const Mat23<double> dvc = command_gain_sensitivity(push, 0.5);
+  GainTuner<double> probe(p, initial);
+  EXPECT_EQ(probe.step(push, G, dvc, 0.01), Status::gains_clipped);
+  ASSERT_EQ(probe.gain_vector()[1], 400.0);
+  const double ky = probe.gain_vector()[1];
+  EXPECT_NEAR(probe.gain_vector()[2], 2 * 1.5 * std::sqrt(ky), 1e-12);  // raised to the floor
+  // K_θ frozen: K_y is capped instead.
+  p.adapt << false, true, false;
+  GainTuner<double> frozen(p, initial);
+  EXPECT_EQ(frozen.step(push, G, dvc, 0.01), Status::gains_clipped);
+  EXPECT_EQ(frozen.gain_vector()[2], 15.0);
+  EXPECT_NEAR(frozen.gain_vector()[1], std::pow(15.0 / (2 * 1.5), 2), 1e-12);
+  // K_θ at its K_max: raised to K_max, K_y capped to match.
+  p.adapt << false, true, true;
+  p.k_max[2] = 16;
+  GainTuner<double> capped(p, initial);
+  EXPECT_EQ(capped.step(push, G, dvc, 0.01), Status::gains_clipped);
+  EXPECT_EQ(capped.gain_vector()[2], 16.0);
+  EXPECT_NEAR(capped.gain_vector()[1], std::pow(16.0 / 3.0, 2), 1e-12);
+}
+
 TEST(TunerValidation, NamesTheKey) {
   GainTunerParams<double> p;
   p.k_min[1] = 0;
