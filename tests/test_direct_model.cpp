@@ -72,18 +72,119 @@ TEST(DirectModel, IdentificationLearnsTheCommandSensitivity) {
               Gt(0, 0) / 0.01, G(2, 1) / 0.01, Gt(2, 1) / 0.01);
   EXPECT_GT(G(0, 0), 0.0);
   EXPECT_GT(G(2, 1), 0.0);
-  // Measured: 0.15× and 0.14× of the plant's local response. The data
-  // confound it: at steady turning the Coriolis term m_c d ω² leaves a
-  // standing v_c − v with no acceleration, which a 10-unit network (and a
-  // linear least-squares fit of the same data: 0.049, 0.077) attributes
-  // partly to v. The sign and the order of magnitude are what the tuner
-  // needs; the bounds below catch a network that learned nothing or noise.
-  EXPECT_GT(G(0, 0) / Gt(0, 0), 0.08);
-  EXPECT_LT(G(0, 0) / Gt(0, 0), 1.5);
-  EXPECT_GT(G(2, 1) / Gt(2, 1), 0.08);
-  EXPECT_LT(G(2, 1) / Gt(2, 1), 1.5);
+  // README: "about 0.15× the plant's local one-period response" (measured
+  // 0.152 and 0.145). The data confound it: at steady turning the Coriolis
+  // term m_c d ω² leaves a standing v_c − v with no acceleration, which a
+  // 10-unit network (and a linear least-squares fit of the same data:
+  // 0.049, 0.077) attributes partly to v. Held to the README's figure ±10 %;
+  // that the identification itself recovers a known sensitivity is
+  // IdentifiedSensitivityOfAKnownPlantIsWithinTenPercent.
+  EXPECT_NEAR(G(0, 0) / Gt(0, 0), 0.15, 0.015);
+  EXPECT_NEAR(G(2, 1) / Gt(2, 1), 0.15, 0.015);
   EXPECT_LT(std::abs(G(2, 0)), 0.5 * G(2, 1));  // cross terms small
   EXPECT_LT(std::abs(G(0, 1)), 0.5 * G(0, 0));
+}
+
+// sensitivity() is the derivative of the model's own prediction in the
+// commands, through the input scaling (1/v_s, 1/ω_s) and the output
+// scaling (v_s T, v_s ω_s T²/2, ω_s T): non-default scales and periods, and
+// weights large enough that the network is far from linear.
+TEST(DirectModel, SensitivityIsTheDerivativeOfItsOwnPrediction) {
+  DirectModelParams<double> p;
+  p.warmup_periods = 0;
+  p.online = false;
+  p.speed_scale = 2.0;
+  p.turn_scale = 3.0;
+  p.init_scale = 1.5;
+  test::Rng rng(8);
+  double worst = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    p.seed = std::uint64_t(trial + 1);
+    DirectModel<double> m(p);
+    const double dt = trial % 2 ? 0.01 : 0.025;
+    const Vec2<double> cmd(rng.uniform(-2, 2), rng.uniform(-3, 3));
+    PlantState<double> st;
+    st << rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-3, 3), rng.uniform(-2, 2), rng.uniform(-3, 3);
+    m.record_command(cmd, st);
+    PlantState<double> next = st;
+    next.head<3>() = integrate_arc(Vec3<double>(st.head<3>()), cmd, dt);
+    ASSERT_EQ(m.evaluate(next, dt), Status::ok);
+    const Mat32<double> G = m.sensitivity(dt);
+    Mat32<double> fd;
+    for (int j = 0; j < 2; ++j) {
+      const double h = 1e-6 * (j == 0 ? p.speed_scale : p.turn_scale);
+      Vec2<double> a = cmd, b = cmd;
+      a[j] += h;
+      b[j] -= h;
+      fd.col(j) = (m.predict(a, st.tail<2>(), dt) - m.predict(b, st.tail<2>(), dt)) / (2 * h);
+    }
+    for (int i = 0; i < 3; ++i) {
+      // Each row relative to its own output scale: rows differ by a factor T.
+      const double scale = m.output_scale(dt)[i] / std::min(p.speed_scale, p.turn_scale);
+      for (int j = 0; j < 2; ++j) worst = std::max(worst, std::abs(G(i, j) - fd(i, j)) / scale);
+    }
+  }
+  std::printf("direct model sensitivity vs finite differences of predict(): worst %.2e (per output scale)\n", worst);
+  EXPECT_LT(worst, 1e-8);
+}
+
+// Identification recovers a sensitivity known in closed form: the plant
+// tracks velocity perfectly, so one period is the arc of the command and
+// T_e ∂Δq/∂[v_c, ω_c] is arc_sensitivity. A fresh command every period
+// makes the measured velocity (the previous command) independent of the
+// current one, so the data determine which input moves the robot. The
+// training is identify()'s: 12 000 samples, 30 shuffled SGD epochs.
+TEST(DirectModel, IdentifiedSensitivityOfAKnownPlantIsWithinTenPercent) {
+  const double T = 0.01;
+  DirectModelParams<double> p;
+  DirectModel<double> m(p);
+  detail::SplitMix64 rng{11};
+  std::vector<IdentificationSample<double>> data;
+  Vec3<double> pose = Vec3<double>::Zero();
+  Vec2<double> velocity = Vec2<double>::Zero();
+  for (int k = 0; k < 12000; ++k) {
+    const Vec2<double> cmd(0.8 * p.speed_scale * rng.symmetric(), 0.8 * p.turn_scale * rng.symmetric());
+    IdentificationSample<double> d;
+    d.input << cmd[0] / p.speed_scale, cmd[1] / p.turn_scale, velocity[0] / p.speed_scale, velocity[1] / p.turn_scale;
+    const Vec3<double> next = integrate_arc(pose, cmd, T);
+    d.target = m.normalised_increment(pose, next, T);
+    data.push_back(d);
+    pose = next;
+    velocity = cmd;
+  }
+  DirectModel<double>::Net net = m.net();
+  for (int epoch = 0; epoch < 30; ++epoch) {
+    for (std::size_t i = data.size(); i > 1; --i) std::swap(data[i - 1], data[std::size_t(rng.next() % i)]);
+    for (const auto& d : data) {
+      net.forward(d.input);
+      net.train(d.target, 0.02);
+    }
+  }
+  m.set_initial_weights(net);
+  double worst = 0;
+  for (const Vec2<double>& nu : {Vec2<double>(0.5, 0.0), Vec2<double>(0.3, 1.0), Vec2<double>(-0.6, -1.5),
+                                Vec2<double>(1.0, 2.0)}) {
+    PlantState<double> st;
+    st << 0.3, -0.2, 0.4, nu[0], nu[1];
+    m.reset();
+    m.record_command(nu, st);
+    PlantState<double> next = st;
+    next.head<3>() = integrate_arc(Vec3<double>(st.head<3>()), nu, T);
+    m.observe(next, T);
+    const Mat32<double> G = m.sensitivity(T), Gt = arc_sensitivity(nu, T);
+    std::printf("known plant at v %.1f w %.1f: dx/dv_c %.4f (true %.4f), dy/dw_c %.3g (%.3g), dth/dw_c %.4f (%.4f) x T\n",
+                nu[0], nu[1], G(0, 0) / T, Gt(0, 0) / T, G(1, 1) / T, Gt(1, 1) / T, G(2, 1) / T, Gt(2, 1) / T);
+    // The entries the tuner uses: Δx in v_c, Δθ in ω_c (both T), Δy in ω_c (v T²/2).
+    worst = std::max({worst, std::abs(G(0, 0) / Gt(0, 0) - 1), std::abs(G(2, 1) / Gt(2, 1) - 1)});
+    EXPECT_NEAR(G(0, 0) / Gt(0, 0), 1.0, 0.10) << nu.transpose();
+    EXPECT_NEAR(G(2, 1) / Gt(2, 1), 1.0, 0.10) << nu.transpose();
+    // The rest within 10 % of the larger entry of its column.
+    EXPECT_NEAR(G(1, 0), Gt(1, 0), 0.10 * Gt(0, 0)) << nu.transpose();
+    EXPECT_NEAR(G(2, 0), Gt(2, 0), 0.10 * Gt(0, 0)) << nu.transpose();
+    EXPECT_NEAR(G(0, 1), Gt(0, 1), 0.10 * Gt(2, 1)) << nu.transpose();
+    EXPECT_NEAR(G(1, 1), Gt(1, 1), 0.10 * Gt(2, 1)) << nu.transpose();
+  }
+  std::printf("known plant: worst relative error of the main entries %.3f\n", worst);
 }
 
 TEST(DirectModel, NoAdaptationDuringWarmUpAndFaultsKeepTheWeights) {
