@@ -35,9 +35,11 @@ TYPED_TEST(Kanayama, LyapunovFunctionDecreasesUnderPerfectVelocityTracking) {
     };
     const double Vdot_fd = (V(h) - V(-h)) / (2 * h);
     const double Vdot = -double(k.k_x * e[0] * e[0]) - double(vr * k.k_theta * std::sin(e[2]) * std::sin(e[2]) / k.k_y);
-    EXPECT_LE(Vdot, 0.0);
     const double tol = std::is_same<S, double>::value ? 1e-6 : 1e-3;
+    // The measured rate (of the motion the law commands) is the formula's,
+    // and so is never positive; the formula alone is ≤ 0 by construction.
     EXPECT_NEAR(Vdot_fd, Vdot, tol * (1 + std::abs(Vdot))) << i;
+    EXPECT_LE(Vdot_fd, tol * (1 + std::abs(Vdot))) << i;
     if (Vdot < -1e-3) {
       EXPECT_LT(V(h), V(0));
       ++checked;
