@@ -40,6 +40,9 @@ def find_cli() -> "Path | None":
 @pytest.fixture(scope="session")
 def cli() -> Path:
     path = find_cli()
+    if path is None and os.environ.get("BACKSTEP_BUILD_DIR"):
+        # Under `make python-test` the CLI is a prerequisite: its absence is a failure, not a skip.
+        pytest.fail(f"the C++ CLI is not in BACKSTEP_BUILD_DIR={os.environ['BACKSTEP_BUILD_DIR']} (src/backstep)")
     if path is None:
         pytest.skip("the C++ CLI is not built: looked for $BACKSTEP_BUILD_DIR/src/backstep and build/src/backstep "
                     "(run `make build`, or set BACKSTEP_BUILD_DIR)")

@@ -128,7 +128,6 @@ def test_kanayama_and_wheel_pd_compose():
     assert backstep.kanayama_lyapunov([0.0, 0.0, 0.0], 55.0) == 0.0
 
 
-@pytest.mark.skipif(not hasattr(backstep, "GainTuner"), reason="the core has no gain_tuner.hpp")
 def test_gain_tuner_bindings():
     tuner = backstep.GainTuner(backstep.GainTunerParams(), backstep.KanayamaGains())
     before = tuner.gain_vector.copy()
@@ -156,7 +155,6 @@ def test_config_fields_are_editable():
     assert {k.path for k in backstep.scenario_keys()} >= {"duration", "controller.gains.k_y", "trajectory.type"}
 
 
-@pytest.mark.skipif(not hasattr(backstep, "SigmoidNet"), reason="the core has no sigmoid_net.hpp / direct_model.hpp")
 def test_sigmoid_net_bindings():
     net = backstep.SigmoidNet(backstep.TrainOptions(learning_rate=0.1))
     net.initialize(3, 0.0)
