@@ -1,4 +1,4 @@
-"""The hand-maintained stubs (_core.pyi) name everything the extension has."""
+"""The stubs (_core.pyi) and the extension name the same things: nothing missing, nothing stale."""
 
 from __future__ import annotations
 
@@ -50,6 +50,26 @@ def test_stubs_name_every_member_of_every_class():
             if not attr.startswith("_") and attr not in members:
                 missing.append(f"{name}.{attr}")
     assert not missing, f"_core.pyi lacks {missing}"
+
+
+def test_every_stub_name_is_in_the_extension():
+    """The other direction: a name the stubs promise but the module lacks (removed or renamed) is stale."""
+    stub = _names(_stub_tree().body)
+    stale = sorted(n for n in stub if not n.startswith("_") and not hasattr(_core, n))
+    assert not stale, f"_core.pyi names {stale}, which backstep._core does not have: regenerate it"
+
+
+def test_every_stub_member_is_in_its_class():
+    stub = _names(_stub_tree().body)
+    stale = []
+    for name, node in stub.items():
+        if name.startswith("_") or not isinstance(node, ast.ClassDef) or not hasattr(_core, name):
+            continue
+        cls = getattr(_core, name)
+        for attr in _names(node.body):
+            if not attr.startswith("_") and not hasattr(cls, attr):
+                stale.append(f"{name}.{attr}")
+    assert not stale, f"_core.pyi names {stale}, which the classes do not have: regenerate it"
 
 
 def test_package_reexports_the_extension():
