@@ -73,3 +73,58 @@ def test_faults_are_statuses_not_exceptions():
     assert status == backstep.Status.fault_invalid_input and np.array_equal(new, state)
     new, status = plant.step(state, [0.0, 0.0], 0.0, -0.01)
     assert status == backstep.Status.fault_invalid_dt
+
+
+def _controller_and_input():
+    cfg = backstep.paper_scenario("circular")
+    controller = backstep.make_controller(cfg, "adaptive-exact")
+    state = np.array([0.0, -1.4, 0.1, 0.2, 0.0])
+    controller.reset(state)
+    ref = backstep.make_trajectory(cfg.trajectory).sample(0.0)
+    return controller, ref, state
+
+
+@pytest.mark.parametrize("shape", [(4,), (6,), (5, 2), (1, 5, 1), ()])
+def test_controller_step_rejects_a_wrong_shaped_state(shape):
+    """A measured state that is not 5 numbers is a TypeError naming the argument and its shape."""
+    controller, ref, _ = _controller_and_input()
+    with pytest.raises(TypeError, match=r"measured_state.*5") as e:
+        controller.step(ref, np.zeros(shape), 0.01)
+    assert "step()" in str(e.value)
+
+
+def test_controller_step_rejects_a_wrong_shaped_reference():
+    with pytest.raises(TypeError, match="pose"):
+        backstep.ReferenceSample(pose=[1.0, 2.0], v=0.5)
+    ref = backstep.ReferenceSample()
+    with pytest.raises(TypeError):
+        ref.pose = np.zeros(4)
+    with pytest.raises(TypeError, match="measured_state"):
+        _controller_and_input()[0].step(ref, "not a state", 0.01)
+
+
+@pytest.mark.parametrize("where", ["state", "pose", "v", "dt"])
+def test_controller_step_with_nan_is_a_fault_with_zero_torque(where):
+    """NaN anywhere: a fault status and zero torque; the controller then goes on as if it had never seen it."""
+    controller, ref, state = _controller_and_input()
+    twin, _, _ = _controller_and_input()
+    for c in (controller, twin):
+        assert not backstep.is_fault(c.step(ref, state, 0.01).status)
+    bad_ref, bad_state, dt = backstep.ReferenceSample(ref.pose, ref.v, ref.omega), state.copy(), 0.01
+    if where == "state":
+        bad_state[3] = np.nan
+    elif where == "pose":
+        bad_ref.pose = [np.nan, 0.0, 0.0]
+    elif where == "v":
+        bad_ref.v = np.nan
+    else:
+        dt = np.nan
+    bad = controller.step(bad_ref, bad_state, dt)
+    expected = backstep.Status.fault_invalid_dt if where == "dt" else backstep.Status.fault_invalid_input
+    assert backstep.is_fault(bad.status) and bad.status & expected
+    np.testing.assert_array_equal(bad.torque, [0.0, 0.0])
+    nxt = state + np.array([0.005, 0.0, 0.0, 0.0, 0.0])
+    a, b = controller.step(ref, nxt, 0.01), twin.step(ref, nxt, 0.01)
+    np.testing.assert_array_equal(a.torque, b.torque)
+    np.testing.assert_array_equal(a.gains, b.gains)
+    assert np.all(np.isfinite(a.torque))
