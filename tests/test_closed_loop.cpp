@@ -62,18 +62,23 @@ TEST(ClosedLoop, FloatTracksDouble) {
 
 // Simulation::metrics() is the metrics of its own log: recomputed here from
 // the rows by the definitions (rectangle rule over T, the 5 cm reach band,
-// the last 20 % of the run, the saturation bit of each row's status).
+// the last 20 % of the run, the saturation bit of each row's status), with
+// the error of the true pose against the reference: pose noise makes the
+// controller's own e_x, e_y differ, and the metrics must not use those.
 TEST(ClosedLoop, MetricsAreThoseOfTheLog) {
   ScenarioConfig s = paper_scenario("rectangular");
   s.controller.backstepping.wheel_pd.torque_max = 4;  // some rows saturate
+  s.sensors.pose_noise << 0.01, 0.01, 0.0;
   ScenarioRun<double> run(s, "fixed");
   run.simulation().run();
   const auto& log = run.simulation().log();
   const double T = s.control_period, duration = T * double(log.size());
   double iae = 0, ise = 0, steady = 0, effort = 0, last_above = -1;
   long steady_n = 0, saturated = 0;
+  double measured_differs = 0;
   for (const auto& r : log) {
-    const double e = std::hypot(r.e_x, r.e_y);
+    const double e = std::hypot(r.x_r - r.x, r.y_r - r.y);  // |e_pos| of the true pose (any frame)
+    measured_differs = std::max(measured_differs, std::abs(e - std::hypot(r.e_x, r.e_y)));
     iae += e * T;
     ise += e * e * T;
     if (r.t >= 0.8 * duration - 1e-9) steady += e * e, ++steady_n;
@@ -90,6 +95,7 @@ TEST(ClosedLoop, MetricsAreThoseOfTheLog) {
   EXPECT_EQ(m.reach_threshold, 0.05);
   EXPECT_NEAR(m.effort, effort, 1e-12 * effort);
   EXPECT_GT(saturated, 0);
+  EXPECT_GT(measured_differs, 1e-3);  // the controller's error is not the true one here
   EXPECT_EQ(m.saturated_fraction, double(saturated) / double(log.size()));
 }
 
