@@ -171,7 +171,8 @@ TEST(TunerBehaviour, FrozenGainsDoNotMoveAndDampingIsKept) {
 // GainTuner::step against the formula of gain_tuner.hpp, written out
 // element by element here (not through cost_gradient):
 //   g = ∂J/∂α = Σ_i γ_i e_i Σ_c (−G + d e₃ᵀ G)_{ic} (∂v_c/∂α)_{cj},  d = [e_y, −e_x, 0]
-//   α ← clip(α − m ⊙ (η ⊙ g / (1 + ‖g‖/g₀) + σ dt (α − α₀)), K_min, K_max)
+//   α ← clip(α − m ⊙ (s η ⊙ g / (1 + ‖g‖/g₀) + σ dt (α − α₀)), K_min, K_max)
+//   s = max(0, 1 − 1/ρ), ρ = ‖(e_pos/δ_pos, e_θ/δ_θ)‖ (the dead zone; a δ of 0 does not count)
 // Every term is on in some trials and off in others; the damping floor is
 // off here (its own test below).
 struct TunerCase {
@@ -194,9 +195,17 @@ Vec3<double> formula_gradient(const TunerCase& c) {
   return g;
 }
 
+double dead_zone_scale(const TunerCase& c) {
+  const Vec2<double> dz = c.p.dead_zone;
+  if (dz[0] == 0 && dz[1] == 0) return 1;
+  const double rho = std::hypot(dz[0] > 0 ? std::hypot(c.e[0], c.e[1]) / dz[0] : 0.0, dz[1] > 0 ? c.e[2] / dz[1] : 0.0);
+  return std::max(0.0, 1 - 1 / rho);
+}
+
 Vec3<double> formula_step(const TunerCase& c) {
   Vec3<double> g = formula_gradient(c);
   if (c.p.gradient_scale > 0) g /= 1 + g.norm() / c.p.gradient_scale;
+  g *= dead_zone_scale(c);
   Vec3<double> next = c.alpha;
   for (int i = 0; i < 3; ++i) {
     if (!c.p.adapt[i]) continue;
@@ -208,7 +217,7 @@ Vec3<double> formula_step(const TunerCase& c) {
 
 TEST(TunerLaw, OneStepIsTheDocumentedFormula) {
   test::Rng rng(41);
-  int clipped = 0, normalised = 0, leaking = 0, masked = 0;
+  int clipped = 0, normalised = 0, leaking = 0, masked = 0, zoned = 0, inside_zone = 0;
   for (int trial = 0; trial < 2000; ++trial) {
     TunerCase c;
     c.p.min_damping = 0;
@@ -224,6 +233,10 @@ TEST(TunerLaw, OneStepIsTheDocumentedFormula) {
     c.p.gradient = trial % 2 ? GradientForm::full : GradientForm::paper;
     c.p.gradient_scale = trial % 3 ? rng.uniform(0.01, 2) : 0.0;
     c.p.leakage = trial % 5 ? rng.uniform(0.1, 20) : 0.0;
+    // Dead zone: off, on in one component or both; sized so that some errors fall inside it.
+    const int zone = trial % 7;
+    c.p.dead_zone << (zone == 1 || zone == 3 ? rng.uniform(0.05, 1.5) : 0.0),
+        (zone == 2 || zone == 3 ? rng.uniform(0.05, 1.0) : 0.0);
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 2; ++j) c.G(i, j) = rng.uniform(-0.02, 0.02), c.dvc(j, i) = rng.uniform(-2, 2);
     c.dt = rng.uniform(0.001, 0.05);
@@ -252,12 +265,17 @@ TEST(TunerLaw, OneStepIsTheDocumentedFormula) {
     normalised += c.p.gradient_scale > 0;
     leaking += c.p.leakage > 0 && c.alpha != c.alpha0;
     masked += !c.p.adapt.all();
+    const double zone_scale = dead_zone_scale(c);
+    inside_zone += zone_scale == 0;
+    zoned += zone_scale > 0 && zone_scale < 1;
   }
   // Each branch was taken often enough to matter.
   EXPECT_GT(clipped, 100);
   EXPECT_GT(normalised, 1000);
   EXPECT_GT(leaking, 1000);
   EXPECT_GT(masked, 1000);
+  EXPECT_GT(zoned, 300);       // the dead zone scaled the step
+  EXPECT_GT(inside_zone, 50);  // the error inside the zone: only leakage moved the gains
 }
 
 // With zero error there is no gradient, and leakage σ pulls the adapted
