@@ -1,4 +1,4 @@
-"""Every scenario x controller x gain set: figures, report.md, summary.json.
+"""Every scenario x controller x gain set: figures, report.md, report.html, summary.json.
 
     python -m backstep compare config/paper.yaml --out out/paper
 
@@ -29,7 +29,7 @@ import time
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, NoReturn, Optional, Sequence
+from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple
 
 from . import _core
 from ._yaml import override_strings
@@ -46,12 +46,15 @@ class Scenario:
 
 @dataclass
 class ComparisonConfig:
+    """A comparison file (config/paper.yaml) as loaded: its scenarios, controllers and gain sets."""
+
     path: str
     title: str
     scenarios: List[Scenario]
     controllers: List[str]
     gain_sets: Dict[str, List[str]]  # name -> override strings
     overrides: List[str] = field(default_factory=list)  # applied to every run, before the gain set's
+    mujoco: bool = False  # also every run on MuJoCo (backstep.mujoco), when it is installed
 
 
 def _fail(path: str, message: str) -> NoReturn:
@@ -73,7 +76,7 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
         _fail(path, f"not valid YAML: {str(e).splitlines()[0]}")
     if not isinstance(data, Mapping):
         _fail(path, "expected a map with scenarios:, controllers: and gain_sets:")
-    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides"}
+    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides", "mujoco"}
     unknown = sorted(set(data) - known)
     if unknown:
         _fail(path, f"unknown key {unknown[0]!r}; expected one of {', '.join(sorted(known))}")
@@ -120,7 +123,10 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
     except TypeError as e:
         _fail(path, f"overrides: {e}")
     title = data.get("title") or "Controller comparison"
-    return ComparisonConfig(os.path.abspath(path), str(title), scenarios, controllers, gain_sets, overrides)
+    if not isinstance(data.get("mujoco", False), bool):
+        _fail(path, "mujoco: expected true or false")
+    return ComparisonConfig(os.path.abspath(path), str(title), scenarios, controllers, gain_sets, overrides,
+                            data.get("mujoco", False))
 
 
 @dataclass
@@ -134,10 +140,14 @@ class Job:
     out_dir: str  # DIR/<scenario>/<gain set>
     rel_dir: str
     figures: bool = True
+    interactive: bool = False  # also the plotly figures of report.html
+    overrides_name: str = "overrides"  # where an error in the overrides says they came from
 
 
 @dataclass
 class JobResult:
+    """What one job (a scenario with one gain set, every controller) produced: the runs' metrics and files."""
+
     scenario: str
     gain_set: str
     rel_dir: str
@@ -145,6 +155,7 @@ class JobResult:
     settings: Dict[str, Any]
     figures: Dict[str, str]
     seconds: float
+    interactive: List[Tuple[str, str, str]] = field(default_factory=list)  # (stem, label, plotly JSON)
 
 
 def _vec(v: Any) -> List[float]:
@@ -222,7 +233,7 @@ def run_job(job: Job) -> JobResult:
     from .simulate import load_scenario, simulate
 
     t0 = time.perf_counter()
-    cfg = load_scenario(job.scenario_path, job.overrides)
+    cfg = load_scenario(job.scenario_path, job.overrides, overrides_name=job.overrides_name)
     results = [simulate(cfg, c) for c in job.controllers]
     runs = []
     for r in results:
@@ -239,33 +250,60 @@ def run_job(job: Job) -> JobResult:
 
         written = save_all(results, job.out_dir, subtitle=f"gain set {job.gain_set}", order=job.controllers)
         figures = {stem: os.path.join(job.rel_dir, os.path.basename(p)) for stem, p in written.items()}
+    interactive: List[Tuple[str, str, str]] = []
+    if job.figures and job.interactive:
+        from .figures_interactive import job_figures
+
+        interactive = job_figures(results, subtitle=f"gain set {job.gain_set}", order=job.controllers)
     return JobResult(cfg.name, job.gain_set, job.rel_dir, runs, scenario_settings(cfg), figures,
-                     time.perf_counter() - t0)
+                     time.perf_counter() - t0, interactive)
 
 
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name) or "scenario"
 
 
+def html_available() -> Optional[str]:
+    """None if report.html can be written here, else what to install."""
+    try:
+        import markdown_it  # noqa: F401
+        import plotly  # noqa: F401
+        import shapely  # noqa: F401
+    except ImportError as e:
+        return f"{e.name} is not installed (pip install 'backstep[report]')"
+    return None
+
+
 def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figures: bool = True,
-                   echo: Any = print) -> Dict[str, Any]:
-    """Run everything, write DIR/report.md, DIR/summary.json and the figures; returns the summary."""
+                   echo: Any = print, html: Optional[bool] = None) -> Dict[str, Any]:
+    """Run everything, write DIR/report.md, DIR/summary.json and the figures; returns the summary.
+
+    html: also DIR/report.html (interactive figures with ``figures``); None: when plotly,
+    markdown-it-py and shapely are installed (else a line says what is missing).
+    """
     from .report import write_report
 
+    if html is None:
+        missing = html_available()
+        html = missing is None
+        if missing:
+            echo(f"  report.html skipped: {missing}")
     t0 = time.perf_counter()
     os.makedirs(out_dir, exist_ok=True)
     work: List[Job] = []
     names: Dict[str, str] = {}
+    shown = os.path.relpath(config.path) if not os.path.relpath(config.path).startswith("..") else config.path
     for sc in config.scenarios:
-        # The scenario's name (for folder names) from its file, with the shared overrides.
-        name = load_scenario_name(sc.path, config.overrides)
+        # The scenario's name (for folder names) from its file, with the shared overrides
+        # (an error in one is theirs; the jobs' can then only be their gain set's).
+        name = load_scenario_name(sc.path, config.overrides, f"{shown}: overrides or --set")
         if name in names.values():
             name = f"{name}_{len(names)}"
         names[sc.path] = name
         for gs, ov in config.gain_sets.items():
             rel = os.path.join(_safe(name), _safe(gs))
             work.append(Job(sc.path, gs, config.overrides + ov, config.controllers, os.path.join(out_dir, rel), rel,
-                            figures))
+                            figures, html, f"{shown}: gain_sets.{gs}"))
     results: List[JobResult] = []
     if jobs > 1 and len(work) > 1:
         # spawn: no fork of a process that may hold threads (matplotlib, numpy).
@@ -299,25 +337,62 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
     if figures:
         from .figures import DPI, summary_bar_figure
 
-        values: Dict[str, Dict[str, Dict[str, Optional[float]]]] = {}
-        for run in summary["runs"]:
-            values.setdefault(run["gain_set"], {}).setdefault(run["scenario"], {})[run["controller"]] = \
-                run["metrics"].get("position_iae_m_s")
-        fig = summary_bar_figure(values, config.controllers)
+        fig = summary_bar_figure(_iae_values(summary), config.controllers)
         fig.savefig(os.path.join(out_dir, "summary_iae.png"), dpi=DPI)
         summary["summary_figure"] = "summary_iae.png"
+    if config.mujoco:
+        summary["mujoco"] = _engine_runs(config, out_dir, jobs, echo)
     summary["seconds"] = time.perf_counter() - t0
     with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(_clean(summary), f, indent=2, allow_nan=False)
         f.write("\n")
     write_report(summary, os.path.join(out_dir, "report.md"))
+    if html:
+        write_report_html(summary, results, os.path.join(out_dir, "report.html"))
     return summary
 
 
-def load_scenario_name(path: str, overrides: Sequence[str]) -> str:
+def _engine_runs(config: ComparisonConfig, out_dir: str, jobs: int, echo: Any) -> Optional[Dict[str, Any]]:
+    """The same runs on MuJoCo (backstep/mujoco/report.py), or None when it is not installed."""
+    import importlib.util
+
+    if importlib.util.find_spec("mujoco") is None:
+        echo("  mujoco: not installed (pip install '.[mujoco]'), its section is left out")
+        return None
+    from .mujoco.report import demo_section
+
+    return demo_section(config, out_dir, jobs, echo)
+
+
+def _iae_values(summary: Dict[str, Any]) -> Dict[str, Dict[str, Dict[str, Optional[float]]]]:
+    """values[gain set][scenario][controller] = position IAE, as the summary charts show it."""
+    values: Dict[str, Dict[str, Dict[str, Optional[float]]]] = {}
+    for run in summary["runs"]:
+        values.setdefault(run["gain_set"], {}).setdefault(run["scenario"], {})[run["controller"]] = \
+            run["metrics"].get("position_iae_m_s")
+    return values
+
+
+def write_report_html(summary: Dict[str, Any], results: Sequence[JobResult], path: str) -> None:
+    """report.html: report.md's text with its charts and each scenario's figures interactive."""
+    from .figures_interactive import summary_bar, to_json
+    from .report import render_report
+    from .report_html import Plots, write_html
+
+    plots: Plots = {}
+    if summary.get("summary_figure"):
+        fig = summary_bar(_iae_values(summary), summary["controllers"])
+        plots[summary["summary_figure"]] = [("summary_iae", "position IAE", to_json(fig))]
+    for res in results:
+        if res.interactive and "fig1_path" in res.figures:
+            plots[res.figures["fig1_path"]] = res.interactive
+    write_html(render_report(summary), plots, summary["controllers"], path)
+
+
+def load_scenario_name(path: str, overrides: Sequence[str], overrides_name: str = "overrides") -> str:
     from .simulate import load_scenario
 
-    return load_scenario(path, list(overrides)).name
+    return load_scenario(path, list(overrides), overrides_name=overrides_name).name
 
 
 def _clean(v: Any) -> Any:
