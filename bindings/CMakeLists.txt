@@ -14,10 +14,10 @@ file(GLOB BACKSTEP_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 pybind11_add_module(_core MODULE NO_EXTRAS ${BACKSTEP_PYTHON_SOURCES})
 target_link_libraries(_core PRIVATE backstep::core backstep::config backstep_warnings)
 target_compile_definitions(_core PRIVATE BACKSTEP_VERSION="${PROJECT_VERSION}")
-# Two units of three files: pybind11 and the core's templates are instantiated
-# twice instead of six times (the two cores of a build each take one).
+# Two units of four files at most: pybind11 and the core's templates are
+# instantiated twice instead of seven times (the two cores of a build each take one).
 if(BACKSTEP_UNITY_BUILD)
-  set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 3)
+  set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 endif()
 
 # Into the wheel's backstep/ package (scikit-build-core installs the

@@ -18,7 +18,7 @@ include(GoogleTest)
 # on (support/eigen_checks.hpp, included first into every unit), so a step
 # can forbid Eigen's allocator in any build type.
 set(BACKSTEP_TEST_GROUPS
-  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims"
+  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims test_pure_pursuit test_external_command"
   "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner"
   "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_rk4 test_wheel_pd test_vector_exp test_sin_cos"
 )

@@ -38,6 +38,7 @@ void bind_status(py::module_& m) {
                      {"command_limited", Status::command_limited},
                      {"torque_saturated", Status::torque_saturated},
                      {"gains_clipped", Status::gains_clipped},
+                     {"command_held", Status::command_held},
                      {"fault_invalid_input", Status::fault_invalid_input},
                      {"fault_invalid_dt", Status::fault_invalid_dt}});
   m.def("is_fault", [](Status s) { return is_fault(s); }, py::arg("status"),

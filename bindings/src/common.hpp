@@ -62,5 +62,6 @@ void bind_control(py::module_& m);   // trajectories, Kanayama, wheel PD, gain t
 void bind_scenario(py::module_& m);  // ScenarioConfig, loader, ScenarioRun, log layout, errors
 void bind_extras(py::module_& m);    // SigmoidNet and other optional parts
 void bind_run_float(py::module_& m); // ScenarioRunFloat
+void bind_peers(py::module_& m);     // pure pursuit, the NMPC's settings and its wheel loop (after bind_scenario)
 
 }  // namespace backstep::python

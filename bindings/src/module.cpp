@@ -12,6 +12,7 @@ PYBIND11_MODULE(_core, m) {
   backstep::python::bind_extras(m);
   backstep::python::bind_scenario(m);
   backstep::python::bind_run_float(m);
+  backstep::python::bind_peers(m);
 #ifdef BACKSTEP_VERSION
   m.attr("__version__") = BACKSTEP_VERSION;
 #endif

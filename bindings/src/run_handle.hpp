@@ -67,6 +67,33 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
           },
           "Run to the end (GIL released). Returns the number of faulted control periods.")
       .def("step", [](H& h) { return h.run->simulation().step(); }, "One control period; returns its Status.")
+      .def(
+          "set_command",
+          [](H& h, const Vec2<Scalar>& command, bool held) {
+            auto* c = dynamic_cast<ExternalCommandController<Scalar>*>(&h.run->controller());
+            if (!c) throw py::value_error("set_command: the controller is " + h.controller +
+                                          ", not one whose command is set from outside (external_command_types())");
+            c->set_command(command, held);
+          },
+          py::arg("command"), py::arg("held") = false,
+          "For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel "
+          "loop; held marks it as the last command again (the planner failed: Status.command_held).")
+      .def(
+          "reference",
+          [](const H& h, double t) {
+            const ReferenceSample<Scalar> r = h.run->trajectory().sample(Scalar(t));
+            return ReferenceSample<double>{r.pose.template cast<double>(), double(r.v), double(r.omega),
+                                           double(r.v_dot), double(r.omega_dot)};
+          },
+          py::arg("t"),
+          "The run's reference at time t [s] (its own trajectory).")
+      .def_property_readonly(
+          "time",
+          [](const H& h) {
+            const auto& sim = h.run->simulation();
+            return Scalar(double(sim.log().size()) * double(sim.params().control_period));
+          },
+          "t of the next step [s] (rows x T, as the loop computes it)")
       .def("reset", [](H& h) { h.run->simulation().reset(); },
            "Back to t = 0; the log is cleared in place (views taken earlier see the new run).")
       .def_property_readonly("done", [](const H& h) { return h.run->simulation().done(); })

@@ -61,7 +61,8 @@ struct BacksteppingParams {
 
 /// The shared inner part of every back-stepping controller: given gains,
 /// run Kanayama's law, turn [v_c, ω_c] into wheel speeds and close the PD
-/// loop on them. Real-time safe.
+/// loop on them. The peers that bring their own kinematic law (pure
+/// pursuit, the NMPC) feed it through step_from_command. Real-time safe.
 template <class Scalar>
 class BacksteppingCore {
  public:
@@ -91,6 +92,34 @@ class BacksteppingCore {
     const Vec2<Scalar> last_command = kinematic_.last_command();
     const Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
     if (is_fault(s)) return fail(out, s);
+    return wheel_loop(s, last_command, velocity, gains.vector(), dt, out);
+  }
+
+  /// Another kinematic law's unlimited [v_c, ω_c] (pure pursuit's, an MPC's)
+  /// through the same limits and wheel loop. `error` (e_p) and `gains` are
+  /// only reported in `out`. Real-time safe; a fault changes no state.
+  Status step_from_command(const Vec2<Scalar>& unlimited, const Vec3<Scalar>& error,
+                           const PlantState<Scalar>& measured, const Vec3<Scalar>& gains, Scalar dt,
+                           ControlOutput<Scalar>& out) noexcept {
+    const Vec2<Scalar> velocity = measured.template tail<2>();
+    if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
+    if (!all_finite(velocity) || !all_finite(error)) return fail(out, Status::fault_invalid_input);
+    const Vec2<Scalar> last_command = kinematic_.last_command();
+    const Status s = kinematic_.limit(unlimited, error, dt, kin_);
+    if (is_fault(s)) return fail(out, s);
+    return wheel_loop(s, last_command, velocity, gains, dt, out);
+  }
+
+  const BacksteppingParams<Scalar>& params() const noexcept { return p_; }
+  const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
+  const WheelPdOutput<Scalar>& wheel_output() const noexcept { return pd_out_; }
+
+ private:
+  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }
+
+  // The limited command kin_ into wheel speeds and the PD loop.
+  Status wheel_loop(Status s, const Vec2<Scalar>& last_command, const Vec2<Scalar>& velocity,
+                    const Vec3<Scalar>& gains, Scalar dt, ControlOutput<Scalar>& out) noexcept {
     const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
     const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);
     const Status sp = pd_.step(wheel_cmd, wheel_meas, dt, pd_out_);
@@ -101,17 +130,10 @@ class BacksteppingCore {
     out.torque = pd_out_.torque;
     out.command = kin_.command;
     out.error = kin_.error;
-    out.gains = gains.vector();
+    out.gains = gains;
     out.velocity_error = kin_.command - velocity;
     return s | sp;
   }
-
-  const BacksteppingParams<Scalar>& params() const noexcept { return p_; }
-  const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
-  const WheelPdOutput<Scalar>& wheel_output() const noexcept { return pd_out_; }
-
- private:
-  static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }
 
   BacksteppingParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;

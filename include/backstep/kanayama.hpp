@@ -103,6 +103,27 @@ class KanayamaController {
     const Vec2<Scalar> unlimited = kanayama_law(error, ref.v, ref.omega, gains);
     // Finite but huge errors or gains can overflow (Inf, or Inf·0 = NaN).
     if (!all_finite(unlimited)) return hold(out, Status::fault_invalid_input);
+    return apply_limits(unlimited, error, dt, out);
+  }
+
+  /// The speed and acceleration limits alone, on the unlimited [v_c, ω_c]
+  /// of any kinematic law (pure pursuit, an MPC's command); `error` is only
+  /// reported in `out`. Real-time safe; a non-finite command or a bad dt
+  /// holds the last command and changes nothing.
+  Status limit(const Vec2<Scalar>& unlimited, const Vec3<Scalar>& error, Scalar dt,
+               KanayamaOutput<Scalar>& out) noexcept {
+    if (!valid_dt(dt)) return hold(out, Status::fault_invalid_dt);
+    if (!all_finite(unlimited)) return hold(out, Status::fault_invalid_input);
+    return apply_limits(unlimited, error, dt, out);
+  }
+
+  const VelocityLimits<Scalar>& limits() const noexcept { return limits_; }
+  const Vec2<Scalar>& last_command() const noexcept { return last_; }
+
+ private:
+  // The limits on an already checked command (finite, dt valid).
+  Status apply_limits(const Vec2<Scalar>& unlimited, const Vec3<Scalar>& error, Scalar dt,
+                      KanayamaOutput<Scalar>& out) noexcept {
     out.error = error;
     out.unlimited = unlimited;
     Status status = Status::ok;
@@ -122,10 +143,6 @@ class KanayamaController {
     return status;
   }
 
-  const VelocityLimits<Scalar>& limits() const noexcept { return limits_; }
-  const Vec2<Scalar>& last_command() const noexcept { return last_; }
-
- private:
   Status hold(KanayamaOutput<Scalar>& out, Status s) noexcept {
     out.command = last_;
     out.command_rate.setZero();

@@ -12,7 +12,10 @@
 #include "backstep/computed_torque.hpp"
 #include "backstep/controller.hpp"
 #include "backstep/direct_model.hpp"
+#include "backstep/external_command.hpp"
 #include "backstep/identification.hpp"
+#include "backstep/nmpc_settings.hpp"
+#include "backstep/pure_pursuit.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
 
@@ -60,12 +63,23 @@ struct ControllerConfig {
   ExcitationParams<double> excitation;       ///< the identification run
   ComputedTorqueLoop<double> computed_torque;       ///< K₄ and nominal friction of computed-torque
   NnComputedTorqueLoop<double> nn_computed_torque;  ///< network, tuning law and K_w of nn-computed-torque
+  PurePursuitParams<double> pure_pursuit;           ///< the law of pure-pursuit (limits and wheel PD: backstepping's)
+  NmpcSettings nmpc;                                ///< horizon, weights and solver of the Python NMPC
 };
 
 /// The controller names the library knows, for help texts and errors.
 inline const std::vector<std::string>& controller_types() {
   static const std::vector<std::string> names = {"fixed", "adaptive-exact", "adaptive-nn", "computed-torque",
-                                                 "nn-computed-torque"};
+                                                 "nn-computed-torque", "pure-pursuit"};
+  return names;
+}
+
+/// Controllers whose kinematic command comes from outside the C++ step:
+/// make_controller builds their wheel loop (ExternalCommandController), a
+/// driver sets the command every period. "nmpc" is driven by the Python
+/// package (backstep.simulate(..., "nmpc")); the CLI cannot run it.
+inline const std::vector<std::string>& external_command_types() {
+  static const std::vector<std::string> names = {"nmpc"};
   return names;
 }
 
@@ -251,6 +265,11 @@ std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, con
   if (t == "nn-computed-torque")
     return std::make_unique<NnComputedTorqueController<Scalar>>(NnComputedTorqueParams<Scalar>::from(
         backstepping_params<Scalar>(s), s.controller.nn_computed_torque.template cast<Scalar>()));
+  if (t == "pure-pursuit")
+    return std::make_unique<PurePursuitController<Scalar>>(
+        s.controller.pure_pursuit.template cast<Scalar>(), backstepping_params<Scalar>(s),
+        std::shared_ptr<const Trajectory<Scalar>>(make_trajectory<Scalar>(s.trajectory)));
+  if (t == "nmpc") return std::make_unique<ExternalCommandController<Scalar>>(backstepping_params<Scalar>(s), "nmpc");
   std::string known;
   for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("controller.type = " + t + ": expected one of " + known);

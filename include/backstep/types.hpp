@@ -42,6 +42,7 @@ enum class Status : std::uint8_t {
   command_limited = 1u << 0,   ///< a velocity or acceleration limit clipped v_c or ω_c
   torque_saturated = 1u << 1,  ///< at least one wheel torque hit its limit
   gains_clipped = 1u << 2,     ///< gain projection hit K_min or K_max
+  command_held = 1u << 5,      ///< the last command was held: its planner (the NMPC) failed or ran out of iterations
   fault_invalid_input = 1u << 6,  ///< NaN/Inf in a measurement, reference or parameter
   fault_invalid_dt = 1u << 7,     ///< dt was zero, negative or not finite
 };

@@ -286,6 +286,10 @@ const Check kNonNegative{[](double v) { return std::isfinite(v) && v >= 0; }, ">
 const Check kPositiveOrInf{[](double v) { return v > 0; }, "> 0 or .inf (no limit)"};  // NaN fails
 const Check kSubsteps{[](double v) { return v >= 1 && v <= 10000; }, "in [1, 10000]"};
 const Check kDirection{[](double v) { return v == 1 || v == -1; }, "+1 (counter-clockwise) or -1 (clockwise)"};
+const Check kPathSamples{[](double v) { return v >= 2 && v <= PurePursuitParams<double>::kMaxPathSamples; }, "in [2, 128]"};
+const Check kHorizon{[](double v) { return v >= 1 && v <= 500; }, "in [1, 500]"};
+const Check kIterations{[](double v) { return v >= 1 && v <= 100000; }, "in [1, 100000]"};
+const Check kAngle{[](double v) { return v > 0 && v <= EIGEN_PI; }, "in (0, pi]"};
 
 std::string unit_suffix(const std::string& unit) { return unit.empty() ? "" : " [" + unit + "]"; }
 
@@ -856,6 +860,68 @@ std::vector<Key> build_key_table() {
       boolean("controller.nn_computed_torque.learn_when_saturated",
               "tune the weights also while a torque saturates (off: anti-windup)",
               [](State& s) -> bool& { return s.cfg.controller.nn_computed_torque.learn_when_saturated; }),
+
+      // pure-pursuit (pure_pursuit.hpp): Regulated Pure Pursuit (Macenski et al. 2023, Nav2's defaults).
+      number("controller.pure_pursuit.lookahead_time", "s", kNonNegative, "t_L: lookahead L = |v| t_L, clamped",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.lookahead_time; }),
+      number("controller.pure_pursuit.min_lookahead_distance", "m", kPositive, "L_min",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.min_lookahead_distance; }),
+      number("controller.pure_pursuit.max_lookahead_distance", "m", kPositive, "L_max (>= L_min)",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.max_lookahead_distance; }),
+      number("controller.pure_pursuit.regulation_min_radius", "m", kNonNegative,
+             "R_min: on tighter arcs the speed scales with R / R_min (0 = off)",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.regulation_min_radius; }),
+      number("controller.pure_pursuit.regulation_min_speed", "m/s", kNonNegative,
+             "the curvature regulation slows down to no less than this",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.regulation_min_speed; }),
+      number("controller.pure_pursuit.approach_distance", "m", kNonNegative,
+             "slow down within this path length of the end or a cusp (0 = off)",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.approach_distance; }),
+      number("controller.pure_pursuit.approach_min_speed", "m/s", kNonNegative, "the approach slows down to no less than this",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.approach_min_speed; }),
+      number("controller.pure_pursuit.goal_tolerance", "m", kNonNegative, "stop this close to the end or a cusp",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.goal_tolerance; }),
+      boolean("controller.pure_pursuit.rotate_to_heading", "turn on the spot while the carrot is far off the heading",
+              [](State& s) -> bool& { return s.cfg.controller.pure_pursuit.rotate_to_heading; }),
+      number("controller.pure_pursuit.rotate_min_angle", "rad", kAngle, "bearing of the carrot that starts a turn on the spot",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.rotate_min_angle; }),
+      number("controller.pure_pursuit.rotate_speed", "rad/s", kPositive, "turn rate on the spot",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.rotate_speed; }),
+      number("controller.pure_pursuit.along_track_gain", "1/s", kNonNegative,
+             "k_s: speed += k_s e_x keeps the reference's schedule (0 = a pure path follower)",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.along_track_gain; }),
+      number("controller.pure_pursuit.path_horizon", "s", kPositive, "how far ahead the reference is sampled as the path",
+             [](State& s) -> double& { return s.cfg.controller.pure_pursuit.path_horizon; }),
+      integer("controller.pure_pursuit.path_samples", "", kPathSamples, "grid points of the path window (its cost)",
+              [](State& s) -> int& { return s.cfg.controller.pure_pursuit.path_samples; }),
+
+      // nmpc (nmpc_settings.hpp; solved in Python, bindings/python/backstep/nmpc.py).
+      integer("controller.nmpc.horizon", "", kHorizon, "N, steps of the prediction horizon",
+              [](State& s) -> int& { return s.cfg.controller.nmpc.horizon; }),
+      number("controller.nmpc.step", "s", kPositive, "h, model step and re-solve interval (a multiple of the control period)",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.step; }),
+      number("controller.nmpc.weights.position", "1/(m^2 s)", kNonNegative, "q_p on |p - p_r|^2",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.position_weight; }),
+      number("controller.nmpc.weights.heading", "1/s", kNonNegative, "q_theta on 2 (1 - cos(theta - theta_r))",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.heading_weight; }),
+      number("controller.nmpc.weights.speed", "s/m^2", kNonNegative, "r_v on (v - v_r)^2",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.speed_weight; }),
+      number("controller.nmpc.weights.turn_rate", "s/rad^2", kNonNegative, "r_omega on (omega - omega_r)^2",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.turn_rate_weight; }),
+      number("controller.nmpc.weights.acceleration", "s^3/m^2", kNonNegative, "r_a on ((v_k - v_k-1)/h)^2",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.acceleration_weight; }),
+      number("controller.nmpc.weights.angular_acceleration", "s^3/rad^2", kNonNegative,
+             "r_alpha on ((omega_k - omega_k-1)/h)^2",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.angular_acceleration_weight; }),
+      number("controller.nmpc.weights.terminal", "s", kNonNegative, "w_N, extra weight of the last predicted state",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.terminal_weight; }),
+      integer("controller.nmpc.max_iterations", "", kIterations,
+              "IPOPT max_iter; a solve that stops there holds the last command",
+              [](State& s) -> int& { return s.cfg.controller.nmpc.max_iterations; }),
+      number("controller.nmpc.tolerance", "", kPositive, "IPOPT tol",
+             [](State& s) -> double& { return s.cfg.controller.nmpc.tolerance; }),
+      boolean("controller.nmpc.warm_start", "start each solve from the last solution, shifted",
+              [](State& s) -> bool& { return s.cfg.controller.nmpc.warm_start; }),
   };
   for (Key& k : t)
     if (k.path == "robot") k.doc_only = true;  // `robot:` is expanded before the walk
@@ -1274,6 +1340,8 @@ struct Loader {
     }
     if (!(e = c.simulation_params<double>().validate()).ok()) fail_param(e);
     if (!(e = backstepping_params<double>(c).validate()).ok()) fail_param(e);
+    if (!(e = c.controller.pure_pursuit.validate()).ok()) fail_param(e);
+    if (!(e = c.controller.nmpc.validate()).ok()) fail_param(e);
     if (s.seen.count("controller.direct_model.weights")) load_weights();
     try {
       (void)make_trajectory<double>(c.trajectory);

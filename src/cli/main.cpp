@@ -66,6 +66,10 @@ std::string format_value(double v, const char* fmt = "%.4g") {
 void check_controller(const std::string& name) {
   if (name.empty()) return;
   const auto& known = backstep::controller_types();
+  const auto& external = backstep::external_command_types();
+  if (std::find(external.begin(), external.end(), name) != external.end())
+    throw UsageError("--controller " + name + ": runs from Python only (its solver is CasADi): python -m backstep run "
+                     "SCENARIO --controller " + name + " --out DIR");
   if (std::find(known.begin(), known.end(), name) == known.end())
     throw UsageError("--controller " + name + ": unknown controller; expected one of: " + join(known, ", "));
 }

@@ -28,7 +28,7 @@ def run_cli(cli: Path, scenario: Path, out: Path, *args: str) -> None:
     assert proc.returncode == 0, f"{cli} failed (a stale build? run `make build`): {proc.stderr}"
 
 
-@pytest.mark.parametrize("controller", backstep.controller_types())
+@pytest.mark.parametrize("controller", backstep._core.controller_types())  # the ones the CLI runs
 def test_log_and_metrics_match_the_cli(cli, scenarios, tmp_path, controller):
     scenario = scenarios / "circular.yaml"
     run_cli(cli, scenario, tmp_path, "--controller", controller)

@@ -6,6 +6,7 @@ here (RobotParams, Plant, KanayamaController, WheelPd, make_controller,
 ScenarioConfig, load_scenario, Status, ...), plus:
 
 - :func:`simulate` -- one scenario x one controller, log as numpy views, metrics
+- :func:`controller_types` -- the C++ controllers and nmpc (:mod:`backstep.nmpc`, CasADi, Python only)
 - :mod:`backstep.figures` -- the paper's figures (x-y path, states, errors, ...)
 - :mod:`backstep.compare` -- every scenario x controller x gain set, report.md
   (``python -m backstep compare config/paper.yaml --out out/paper``)
@@ -19,15 +20,22 @@ Quick start::
 
 from . import _core
 from ._core import *  # noqa: F401,F403  (the names are listed in _core.pyi)
-from ._core import ConfigError, controller_types, log_column_names, log_column_units
+from ._core import ConfigError, log_column_names, log_column_units
 from .simulate import Log, SimulationResult, load_scenario, scenario_config, simulate
+
+
+def controller_types() -> list:
+    """Every controller simulate() runs: the C++ core's (``backstep._core.controller_types()``,
+    which the CLI runs too) and those driven from Python (``external_command_types()``: nmpc)."""
+    return list(_core.controller_types()) + list(_core.external_command_types())
+
 
 __version__ = getattr(_core, "__version__", "0.0.0")
 
 __all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
                  {"Log", "SimulationResult", "load_scenario", "scenario_config", "simulate"})
 
-_SUBMODULES = ("figures", "compare", "report", "cli")
+_SUBMODULES = ("figures", "compare", "report", "cli", "nmpc")
 
 
 def __getattr__(name: str):

@@ -8,7 +8,7 @@ gain sets (overrides applied to each scenario, like the CLI's ``--set``)::
 
     scenarios: [scenarios/linear.yaml, scenarios/circular.yaml]
     extra_scenarios: [scenarios/circular_mismatch.yaml]   # optional, reported apart
-    controllers: all
+    controllers: all                 # backstep.controller_types(): the C++ ones and nmpc
     gain_sets:
       paper: {}
       detuned: {controller.gains.k_y: 5, controller.gains.k_theta: 2, controller.gains.k_x: 1}
@@ -92,7 +92,9 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
     if not scenarios:
         _fail(path, "scenarios: at least one scenario file is needed")
 
-    types = list(_core.controller_types())
+    from . import controller_types
+
+    types = controller_types()
     ctrl = data.get("controllers", "all")
     if ctrl in (None, "all"):
         controllers = types
@@ -216,6 +218,10 @@ def _gain_summary(log: Mapping) -> Dict[str, Dict[str, float]]:
     return out
 
 
+#: The controllers without back-stepping gains (their log's gain columns are zero).
+_NO_GAINS = ("pure-pursuit", "nmpc")
+
+
 def run_job(job: Job) -> JobResult:
     """Run one scenario x gain set for every controller; write its figures."""
     from .simulate import load_scenario, simulate
@@ -230,7 +236,8 @@ def run_job(job: Job) -> JobResult:
             "metrics": r.metrics,
             "faults": r.faults,
             "rows": r.log.rows,
-            "gains": _gain_summary(r.log),
+            "gains": _gain_summary(r.log) if r.controller not in _NO_GAINS else {},
+            **({"solver": r.solver} if r.solver is not None else {}),
         })
     figures: Dict[str, str] = {}
     if job.figures:

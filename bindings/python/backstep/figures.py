@@ -40,9 +40,9 @@ _DASHES = ["-", "-", "-", "-.", "-", "--", "-", ":"]
 def controller_color(name: str, order: Optional[Sequence[str]] = None) -> str:
     """One colour per controller, stable across all figures (by its place in controller_types())."""
     if order is None:
-        from . import _core
+        from . import controller_types
 
-        order = _core.controller_types()
+        order = controller_types()
     order = list(order)
     i = order.index(name) if name in order else len(order) + (sum(map(ord, name)) % 4)
     return _PALETTE[i % len(_PALETTE)]
@@ -50,9 +50,9 @@ def controller_color(name: str, order: Optional[Sequence[str]] = None) -> str:
 
 def _style(name: str, order: Optional[Sequence[str]]) -> Dict[str, Any]:
     if order is None:
-        from . import _core
+        from . import controller_types
 
-        order = _core.controller_types()
+        order = controller_types()
     i = list(order).index(name) if name in order else 0
     return {"color": controller_color(name, order), "linestyle": _DASHES[i % len(_DASHES)], "label": name}
 
@@ -248,7 +248,9 @@ def torques_figure(results: Sequence[Any], subtitle: Optional[str] = None,
 
 def gains_figure(results: Sequence[Any], subtitle: Optional[str] = None,
                  order: Optional[Sequence[str]] = None) -> Figure:
-    """(7) The gains K_x, K_y, K_theta over time (Figs. 17, 24, 31); constant for "fixed"."""
+    """(7) The gains K_x, K_y, K_theta over time (Figs. 17, 24, 31); constant for "fixed". Controllers
+    without gains (pure-pursuit, nmpc: zero columns) are left out."""
+    results = [r for r in results if r.log.rows == 0 or bool(np.any(r.log["k_y"]))]
     return _time_series(results, [("k_x", "K_x"), ("k_y", "K_y"), ("k_theta", "K_θ")], "controller gains",
                         subtitle, order=order)
 

@@ -435,6 +435,9 @@ def render_report(summary: Dict[str, Any]) -> str:
     lines.append("")
     lines += findings(summary)
     lines.append("")
+    from .report_peers import peer_section
+
+    lines += peer_section(summary)
 
     for sc in ix.scenarios:
         lines.append(f"## Scenario `{sc}`" + (" (beyond the paper)" if sc in ix.extra else ""))

@@ -107,9 +107,12 @@ class SimulationResult:
       control_period_s, metrics, faults)
     - ``scenario``, ``controller``: names; ``config``: the ScenarioConfig that ran;
       ``faults``: control periods whose controller step faulted
+    - ``solver``, ``solve_seconds``: for nmpc, the solves' summary (count, failures, held
+      periods, iterations, median and worst wall time) and every solve's wall time; else None
     """
 
-    __slots__ = ("_run", "log", "units", "metrics", "metrics_document", "scenario", "controller", "config", "faults")
+    __slots__ = ("_run", "log", "units", "metrics", "metrics_document", "scenario", "controller", "config", "faults",
+                 "solver", "solve_seconds")
 
     def __init__(self, run: Union[_core.ScenarioRun, _core.ScenarioRunFloat]):
         self._run = run  # owns the log buffer; the views keep it alive too
@@ -121,6 +124,8 @@ class SimulationResult:
         self.controller: str = run.controller
         self.config: _core.ScenarioConfig = run.config
         self.faults: int = run.faults
+        self.solver: Optional[Dict[str, Any]] = None
+        self.solve_seconds: Optional[np.ndarray] = None
 
     @property
     def run(self) -> Union[_core.ScenarioRun, _core.ScenarioRunFloat]:
@@ -148,7 +153,8 @@ def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overri
     """Run one scenario with one controller in the C++ core.
 
     scenario:   a YAML path, a dict (validated by the C++ loader) or a ScenarioConfig
-    controller: one of ``backstep.controller_types()``; None runs the scenario's own controller.type
+    controller: one of ``backstep.controller_types()``; None runs the scenario's own controller.type;
+                "nmpc" runs the CasADi NMPC of backstep.nmpc in Python, driving the same C++ plant
     overrides:  like the CLI's ``--set``: ``{"controller.gains.k_y": 5}`` or ``["controller.gains.k_y=5"]``
     scalar:     "double" (default) or "float" (the core in single precision)
 
@@ -156,6 +162,10 @@ def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overri
     ValueError for an unknown controller or a parameter the core rejects.
     """
     cfg = scenario_config(scenario, overrides)
+    if controller in _core.external_command_types():
+        from .nmpc import simulate_nmpc
+
+        return simulate_nmpc(cfg, scalar=scalar)
     if scalar == "double":
         run_type = _core.ScenarioRun
     elif scalar == "float":

@@ -1,0 +1,60 @@
+// Floor 4: the wheel loop of a controller whose kinematic law runs outside
+// the real-time step ("nmpc": the nonlinear MPC of
+// bindings/python/backstep/nmpc.py, a reference, not firmware). A driver
+// sets [v_c, ω_c] with set_command() before the steps it applies to; each
+// step puts it through the same speed and acceleration limits and the same
+// PD wheel loop as the back-stepping controllers (BacksteppingCore), and
+// reports the tracking error e_p the same way, so its log and metrics are
+// the others'.
+#pragma once
+
+#include "backstep/controller.hpp"
+
+namespace backstep {
+
+template <class Scalar>
+class ExternalCommandController final : public Controller<Scalar> {
+ public:
+  /// `loop`: limits, wheel PD and geometry (its gains are not used);
+  /// `name`: a string with static storage ("nmpc").
+  ExternalCommandController(const BacksteppingParams<Scalar>& loop, const char* name) : core_(loop), name_(name) {}
+
+  /// The command the following steps apply, until the next call. `held`:
+  /// it is the last one again because the planner failed (the steps then
+  /// report Status::command_held). Real-time safe; a non-finite command
+  /// makes the steps fault.
+  void set_command(const Vec2<Scalar>& command, bool held = false) noexcept {
+    command_ = command;
+    held_ = held;
+  }
+
+  Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
+              ControlOutput<Scalar>& out) noexcept override {
+    if (!valid_dt(dt)) return fault_output(out, Status::fault_invalid_dt);
+    if (!all_finite(measured) || !all_finite(ref.pose)) return fault_output(out, Status::fault_invalid_input);
+    const Vec3<Scalar> e = tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>()));
+    const Status s = core_.step_from_command(command_, e, measured, Vec3<Scalar>::Zero(), dt, out);
+    return (held_ && !is_fault(s)) ? s | Status::command_held : s;
+  }
+
+  /// The wheel loop from `measured`; the command becomes the measured
+  /// velocity (what the robot does now) until the driver sets one.
+  void reset(const PlantState<Scalar>& measured) noexcept override {
+    core_.reset(measured);
+    command_ = measured.template tail<2>();
+    held_ = false;
+  }
+  const char* name() const noexcept override { return name_; }
+
+  const Vec2<Scalar>& command() const noexcept { return command_; }
+  bool held() const noexcept { return held_; }
+  const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
+
+ private:
+  BacksteppingCore<Scalar> core_;
+  const char* name_;
+  Vec2<Scalar> command_ = Vec2<Scalar>::Zero();
+  bool held_ = false;
+};
+
+}  // namespace backstep
