@@ -81,6 +81,59 @@ TYPED_TEST(ExternalCommand, BadCommandOrInputFaultsAndChangesNothing) {
   }
 }
 
+/// A planner that asks for [0.3, 0.1] on its even calls and fails on its odd ones.
+template <class S>
+struct Alternating final : CommandSource<S> {
+  int calls = 0;
+  PlantState<S> seen = PlantState<S>::Zero();
+  bool plan(const ReferenceSample<S>&, const PlantState<S>& measured, Vec2<S>& command) noexcept override {
+    seen = measured;
+    if (calls++ % 2) return false;
+    command = Vec2<S>(S(0.3), S(0.1));
+    return true;
+  }
+};
+
+TYPED_TEST(ExternalCommand, SourceIsAskedWithTheMeasuredStateAndAFailureHolds) {
+  using S = TypeParam;
+  ExternalCommandController<S> c(BacksteppingParams<S>{}, "nmpc");
+  Alternating<S> source;
+  PlantState<S> x;
+  x << S(1), S(2), S(0.5), S(0.28), S(0.1);
+  c.reset(x);
+  c.set_source(&source);
+  ReferenceSample<S> ref;
+  ref.pose << S(1), S(2), S(0.5);
+  ControlOutput<S> out;
+  Status s = c.step(ref, x, S(0.01), out);
+  EXPECT_EQ(source.calls, 1);
+  EXPECT_EQ(source.seen, x);
+  EXPECT_FALSE(has(s, Status::command_held));
+  EXPECT_EQ(c.command(), Vec2<S>(S(0.3), S(0.1)));
+  c.set_command(Vec2<S>(S(0.9), S(0.9)));  // overwritten by the next plan, or kept when it fails
+  s = c.step(ref, x, S(0.01), out);
+  EXPECT_TRUE(has(s, Status::command_held));
+  EXPECT_EQ(c.command(), Vec2<S>(S(0.9), S(0.9)));
+  // A faulted step does not ask the planner.
+  PlantState<S> bad = x;
+  bad[0] = std::numeric_limits<S>::quiet_NaN();
+  EXPECT_TRUE(is_fault(c.step(ref, bad, S(0.01), out)));
+  EXPECT_EQ(source.calls, 2);
+  c.set_source(nullptr);
+  c.step(ref, x, S(0.01), out);
+  EXPECT_EQ(source.calls, 2);
+}
+
+TEST(ExternalCommand, FoundInsideTheLatencyCompensation) {
+  ScenarioConfig s = paper_scenario("linear");
+  s.controller.latency_compensation.delay = 0.05;
+  auto c = make_controller<double>(s, "nmpc");
+  EXPECT_EQ(dynamic_cast<ExternalCommandController<double>*>(c.get()), nullptr);
+  EXPECT_NE(external_command_of(*c), nullptr);
+  auto fixed = make_controller<double>(s, "fixed");
+  EXPECT_EQ(external_command_of(*fixed), nullptr);
+}
+
 TEST(ExternalCommand, MakeControllerBuildsTheNmpcsWheelLoopButTheCliListDoesNot) {
   const ScenarioConfig s = paper_scenario("linear");
   auto c = make_controller<double>(s, "nmpc");

@@ -3,6 +3,7 @@
 // double and float instantiations compile in two translation units.
 #pragma once
 
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -24,6 +25,50 @@ struct RunHandle {
   std::string controller;
 };
 
+/// The ExternalCommandController of a run, or ValueError naming `what`.
+template <class Scalar>
+ExternalCommandController<Scalar>& external_command(RunHandle<Scalar>& h, const char* what) {
+  ExternalCommandController<Scalar>* c = external_command_of(h.run->controller());
+  if (!c)
+    throw py::value_error(std::string(what) + ": the controller is " + h.controller +
+                          ", not one whose command comes from outside (external_command_types())");
+  return *c;
+}
+
+/// A Python callable as the planner of an external-command controller:
+/// plan(ref, measured) -> [v_c, omega_c] or None (hold). Called with the GIL
+/// held; an exception is kept (every later period holds) and rethrown by
+/// rethrow() once the run is over, never through the noexcept step.
+template <class Scalar>
+class PythonCommandSource final : public CommandSource<Scalar> {
+ public:
+  explicit PythonCommandSource(py::object plan) : plan_(std::move(plan)) {}
+
+  bool plan(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
+            Vec2<Scalar>& command) noexcept override {
+    if (error_) return false;
+    try {
+      const ReferenceSample<double> r{ref.pose.template cast<double>(), double(ref.v), double(ref.omega),
+                                      double(ref.v_dot), double(ref.omega_dot)};
+      const py::object out = plan_(r, Vec5<double>(measured.template cast<double>()));
+      if (out.is_none()) return false;
+      command = out.cast<Vec2<double>>().template cast<Scalar>();
+      return true;
+    } catch (...) {
+      error_ = std::current_exception();
+      return false;
+    }
+  }
+
+  void rethrow() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  py::object plan_;
+  std::exception_ptr error_;
+};
+
 template <class Scalar>
 py::array log_view(py::object self) {
   auto& h = self.cast<RunHandle<Scalar>&>();
@@ -43,7 +88,7 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
   const std::string scalar_name = scalar;
   py::class_<H>(m, name,
                 (std::string("A scenario built for one controller, in ") + scalar +
-                 ": run() it (the GIL is released), then read its log (a read-only N x 24 view of the run's own "
+                 ": run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own "
                  "buffer) and metrics.")
                     .c_str())
       .def(py::init([](const ScenarioConfig& config, const std::string& controller) {
@@ -70,14 +115,28 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
       .def(
           "set_command",
           [](H& h, const Vec2<Scalar>& command, bool held) {
-            auto* c = dynamic_cast<ExternalCommandController<Scalar>*>(&h.run->controller());
-            if (!c) throw py::value_error("set_command: the controller is " + h.controller +
-                                          ", not one whose command is set from outside (external_command_types())");
-            c->set_command(command, held);
+            external_command(h, "set_command").set_command(command, held);
           },
           py::arg("command"), py::arg("held") = false,
           "For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel "
           "loop; held marks it as the last command again (the planner failed: Status.command_held).")
+      .def(
+          "drive",
+          [](H& h, py::object plan) {
+            ExternalCommandController<Scalar>& c = external_command(h, "drive");
+            PythonCommandSource<Scalar> source(std::move(plan));
+            c.set_source(&source);
+            const long faults = h.run->simulation().run();  // the GIL stays held: plan() is Python
+            c.set_source(nullptr);
+            source.rethrow();
+            return faults;
+          },
+          py::arg("plan"),
+          "Run to the end (an external-command controller: nmpc) with plan(ref, measured_state) called at every "
+          "period for the command: what the controller measured (sensors, delay, latency compensation applied), "
+          "the reference sample now; it returns [v_c, omega_c], or None to hold the last one (Status.command_held). "
+          "An exception in plan holds the command for the rest of the run and is raised at its end. Returns the "
+          "number of faulted periods.")
       .def(
           "reference",
           [](const H& h, double t) {
@@ -107,7 +166,7 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
       .def_property_readonly("controller", [](const H& h) { return h.controller; })
       .def_property_readonly("scalar", [scalar_name](const H&) { return scalar_name; })
       .def_property_readonly("log", &log_view<Scalar>,
-                             "The log so far: a read-only (rows x 24) array viewing the run's buffer, columns "
+                             "The log so far: a read-only (rows x 31) array viewing the run's buffer, columns "
                              "log_column_names.")
       .def(
           "metrics", [](const H& h, double reach_threshold) { return h.run->simulation().metrics(reach_threshold); },

@@ -5,6 +5,7 @@
 
 #include "backstep/kanayama.hpp"
 #include "backstep/plant.hpp"
+#include "backstep/traction_limits.hpp"
 #include "backstep/wheel_pd.hpp"
 
 namespace backstep {
@@ -49,12 +50,14 @@ struct BacksteppingParams {
   VelocityLimits<Scalar> limits;
   WheelPdParams<Scalar> wheel_pd;
   WheelGeometry<Scalar> geometry;  ///< the controller's nominal R and L (for inverse kinematics)
+  PhysicalLimits<Scalar> physical;  ///< clip to the traction and tipping limits (controller.limits.physical)
 
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = gains.validate()).ok()) return e;
     if (!(e = limits.validate()).ok()) return e;
     if (!(e = wheel_pd.validate()).ok()) return e;
+    if (!(e = physical.validate()).ok()) return e;
     return geometry.validate();
   }
 };
@@ -67,7 +70,7 @@ template <class Scalar>
 class BacksteppingCore {
  public:
   explicit BacksteppingCore(const BacksteppingParams<Scalar>& p)
-      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd) {}
+      : p_((throw_if_invalid(p.validate()), p)), kinematic_(p.limits), pd_(p.wheel_pd), physical_(p.physical) {}
 
   void reset(const PlantState<Scalar>& measured) noexcept {
     kinematic_.reset(measured.template tail<2>());
@@ -90,7 +93,8 @@ class BacksteppingCore {
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(velocity)) return fail(out, Status::fault_invalid_input);
     const Vec2<Scalar> last_command = kinematic_.last_command();
-    const Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
+    physical_range(velocity);
+    Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
     if (is_fault(s)) return fail(out, s);
     return wheel_loop(s, last_command, velocity, gains.vector(), dt, out);
   }
@@ -105,6 +109,7 @@ class BacksteppingCore {
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(velocity) || !all_finite(error)) return fail(out, Status::fault_invalid_input);
     const Vec2<Scalar> last_command = kinematic_.last_command();
+    physical_range(velocity);
     const Status s = kinematic_.limit(unlimited, error, dt, kin_);
     if (is_fault(s)) return fail(out, s);
     return wheel_loop(s, last_command, velocity, gains, dt, out);
@@ -117,6 +122,14 @@ class BacksteppingCore {
  private:
   static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }
 
+  // The traction and tipping limits of the moment on v̇_c (when enabled).
+  void physical_range(const Vec2<Scalar>& velocity) noexcept {
+    if (physical_.enabled()) {
+      const Vec2<Scalar> a = physical_.acceleration_range(velocity[1]);
+      kinematic_.set_acceleration_range(a[0], a[1]);
+    }
+  }
+
   // The limited command kin_ into wheel speeds and the PD loop.
   Status wheel_loop(Status s, const Vec2<Scalar>& last_command, const Vec2<Scalar>& velocity,
                     const Vec3<Scalar>& gains, Scalar dt, ControlOutput<Scalar>& out) noexcept {
@@ -127,7 +140,7 @@ class BacksteppingCore {
       kinematic_.reset(last_command);  // a faulted step leaves no trace in the rate limiter
       return fail(out, sp);
     }
-    out.torque = pd_out_.torque;
+    out.torque = physical_.clip(pd_out_.torque, s);
     out.command = kin_.command;
     out.error = kin_.error;
     out.gains = gains;
@@ -138,6 +151,7 @@ class BacksteppingCore {
   BacksteppingParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;
   WheelPd<Scalar> pd_;
+  PhysicalLimiter<Scalar> physical_;
   KanayamaOutput<Scalar> kin_;
   WheelPdOutput<Scalar> pd_out_;
 };

@@ -23,8 +23,11 @@ step, primal and multipliers. A solve that fails or stops at
 ``max_iterations`` is reported (``Status.command_held`` in the log's status
 column, counted in ``result.solver``) and the last command is held.
 
-It is a reference, not firmware: Python drives the loop, one C++ period at
-a time (``ScenarioRun.set_command`` / ``step``), and runs in double only.
+It is a reference, not firmware: the C++ loop runs the plant, the sensors
+and the wheel loop, and asks this module for the command at every period
+(``ScenarioRun.drive``) with what the controller measured, so the NMPC sees
+the same sensors, delay and latency compensation as every other
+controller; it runs in double only.
 """
 
 from __future__ import annotations
@@ -176,15 +179,42 @@ class NmpcSolver:
                         int(stats.get("iter_count", -1)), seconds)
 
 
-def _reference_window(run: Any, t: float, n: int, h: float):
-    poses = np.empty((n, 3))
-    inputs = np.empty((n, 2))
-    for k in range(n):
-        r_in = run.reference(t + k * h)
-        inputs[k] = (r_in.v, r_in.omega)
-        r = run.reference(t + (k + 1) * h)
-        poses[k] = r.pose
-    return poses, inputs
+class _Driver:
+    """plan(ref, measured) for ScenarioRun.drive: a solve every h from what the controller measured."""
+
+    def __init__(self, run: Any, solver: NmpcSolver):
+        self.run = run
+        self.solver = solver
+        self.plans: List[NmpcPlan] = []
+        self.held_periods = 0
+        self.last: Optional[np.ndarray] = None
+        self.held = False
+        self.next_solve = 0.0
+
+    def reference_window(self, t: float):
+        n, h = self.solver.horizon, self.solver.step
+        poses = np.empty((n, 3))
+        inputs = np.empty((n, 2))
+        for k in range(n):
+            r_in = self.run.reference(t + k * h)
+            inputs[k] = (r_in.v, r_in.omega)
+            poses[k] = self.run.reference(t + (k + 1) * h).pose
+        return poses, inputs
+
+    def plan(self, ref: Any, measured: np.ndarray):
+        t = self.run.time
+        if self.last is None:
+            self.last = np.array(measured[3:5], dtype=float)  # the wheel loop starts from the measured velocity
+        if t >= self.next_solve - 1e-9 * self.solver.step:
+            self.next_solve = t + self.solver.step
+            poses, inputs = self.reference_window(t)
+            plan = self.solver.solve(measured[:3], poses, inputs, self.last)
+            self.plans.append(plan)
+            self.held = not plan.success
+            if not self.held:
+                self.last = plan.command
+        self.held_periods += int(self.held)
+        return None if self.held else self.last
 
 
 def _summary(plans: List[NmpcPlan], held_periods: int) -> Dict[str, Any]:
@@ -212,33 +242,14 @@ def simulate_nmpc(cfg: _core.ScenarioConfig, *, scalar: str = "double"):
     if scalar != "double":
         raise ValueError(f"scalar = {scalar!r}: nmpc runs in double only (it is a Python reference controller)")
     settings = cfg.controller.nmpc
-    every = settings.periods_per_solve(cfg.control_period)
-    if every == 0:
+    if settings.periods_per_solve(cfg.control_period) == 0:
         raise ValueError(f"controller.nmpc.step = {settings.step:g}: expected a whole multiple of "
                          f"simulation.control_period = {cfg.control_period:g}")
     run = _core.ScenarioRun(cfg, "nmpc")
-    solver = NmpcSolver(settings, cfg.controller.backstepping.limits)
-    n, h = solver.horizon, solver.step
-    last = np.array(run.state[3:5], dtype=float)  # the wheel loop starts from the measured velocity
-    plans: List[NmpcPlan] = []
-    held_periods = 0
-    held = False
-    k = 0
-    while not run.done:
-        if k % every == 0:
-            state = np.asarray(run.state, dtype=float)
-            poses, inputs = _reference_window(run, run.time, n, h)
-            plan = solver.solve(state[:3], poses, inputs, last)
-            plans.append(plan)
-            held = not plan.success
-            if not held:
-                last = plan.command
-            run.set_command(last, held)
-        run.step()
-        held_periods += int(held)
-        k += 1
+    driver = _Driver(run, NmpcSolver(settings, cfg.controller.backstepping.limits))
+    run.drive(driver.plan)
     result = SimulationResult(run)
-    result.solver = _summary(plans, held_periods)
-    result.solve_seconds = np.array([p.seconds for p in plans])
+    result.solver = _summary(driver.plans, driver.held_periods)
+    result.solve_seconds = np.array([p.seconds for p in driver.plans])
     result.metrics_document["solver"] = result.solver
     return result
