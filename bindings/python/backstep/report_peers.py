@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-__all__ = ["BACKSTEPPING", "PEERS", "peer_section"]
+__all__ = ["BACKSTEPPING", "PEERS", "METRIC_TABLES", "metric_table", "peer_section"]
 
 #: The back-stepping family: Kanayama's law with fixed, adapted or torque-level loops.
 BACKSTEPPING = ("fixed", "adaptive-exact", "adaptive-nn", "computed-torque", "nn-computed-torque")
 #: The peers and the family each stands for.
-PEERS = {"pure-pursuit": "geometric law (Regulated Pure Pursuit)", "nmpc": "optimisation (nonlinear MPC)"}
+PEERS = {"pure-pursuit": "a geometric law, Regulated Pure Pursuit", "nmpc": "optimisation, a nonlinear MPC"}
 ADAPTIVE = ("adaptive-exact", "adaptive-nn")
 
 IAE = "position_iae_m_s"
@@ -84,21 +84,28 @@ def _iae_table(rx: _Runs, peers: List[str]) -> List[str]:
     return out
 
 
-def _other_metrics_table(rx: _Runs, peers: List[str]) -> List[str]:
-    g0 = rx.gain_sets[0]
-    names = [c for c in ("fixed", "adaptive-nn") if c in rx.controllers] + peers
-    header = ["scenario"] + [f"{what} `{c}`" for what in ("steady RMS [m]", "∫ω̇² [rad²/s³]", "max \\|τ\\| [N m]")
-                             for c in names]
-    rows = []
+#: The issue's four metrics, each as one table of every controller.
+METRIC_TABLES = ((IAE, "Position IAE [m s]"), (STEADY, "Steady-state position RMS (last 20 % of the run) [m]"),
+                 (SMOOTH, "∫ω̇² dt [rad²/s³]"), (TORQUE, "Max \\|τ\\| [N m]"))
+
+
+def metric_table(rx: _Runs, key: str) -> List[str]:
+    """One metric, every controller: a row per scenario and gain set (the peers' numbers repeat)."""
+    header = ["scenario", "gains"] + [f"`{c}`" for c in rx.controllers]
+    out = ["| " + " | ".join(header) + " |", "|:---|:---|" + "---:|" * len(rx.controllers)]
     for sc in rx.scenarios:
-        cells = [sc]
-        for key in (STEADY, SMOOTH, TORQUE):
-            cells += [_g(rx.m(g0, sc, c, key)) for c in names]
-        rows.append(cells)
-    out = [f"Steady-state RMS (last 20 %), ∫ω̇² dt and max |τ|, gain set `{g0}`:", "",
-           "| " + " | ".join(header) + " |", "|:---|" + "---:|" * (len(header) - 1)]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
+        for gs in rx.gain_sets:
+            cells = [sc + (" (extra)" if sc in rx.extra else ""), gs]
+            cells += [_g(rx.m(gs, sc, c, key)) for c in rx.controllers]
+            out.append("| " + " | ".join(cells) + " |")
     return out
+
+
+def _metric_tables(rx: _Runs) -> List[str]:
+    out: List[str] = []
+    for key, title in METRIC_TABLES[1:]:
+        out += [title + ", every controller:", ""] + metric_table(rx, key) + [""]
+    return out[:-1]
 
 
 def _solver_table(rx: _Runs) -> List[str]:
@@ -142,7 +149,7 @@ def _findings(rx: _Runs, peers: List[str]) -> List[str]:
                 continue
             win = min(families, key=lambda k: families[k][1])
             name, v = families[win]
-            label = f"{sc} ({'`' + name + '`' if win == 'back-stepping' else win} {v:.4g} m s)"
+            label = f"{sc} (`{name}` {v:.4g} m s)" if win == "back-stepping" else f"{sc} ({v:.4g} m s)"
             wins.setdefault(win, []).append(label)
         if wins:
             out.append(f"- **Lowest position IAE, back-stepping with gain set `{gs}`:** " +
@@ -210,7 +217,7 @@ def peer_section(summary: Dict[str, Any]) -> List[str]:
     out.append("")
     out += _iae_table(rx, peers)
     out.append("")
-    out += _other_metrics_table(rx, peers)
+    out += _metric_tables(rx)
     out.append("")
     out += _findings(rx, peers)
     out.append("")
