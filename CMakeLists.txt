@@ -14,6 +14,7 @@ option(BACKSTEP_WERROR "Treat warnings as errors" OFF)
 option(BACKSTEP_BUILD_TESTS "Build the tests" ON)
 option(BACKSTEP_BUILD_CLI "Build the configuration library and the CLI (needs yaml-cpp, CLI11)" ON)
 option(BACKSTEP_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" OFF)
+option(BACKSTEP_BUILD_EXAMPLES "Build examples/ (the soak run, the host build of the firmware) and their ctest entries" ON)
 option(BACKSTEP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BACKSTEP_UNITY_BUILD "Compile the tests (and the Python extension) in unity groups: a third of the build time" ON)
 option(BACKSTEP_CCACHE "Compile through ccache when it is installed" ON)
@@ -56,6 +57,9 @@ target_compile_features(backstep_core INTERFACE cxx_std_17)
 install(TARGETS backstep_core EXPORT backstepTargets)
 install(DIRECTORY include/backstep DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
+# The batched simulator (SIMD across runs; the Python simulate_batch and its tests use it).
+add_subdirectory(src/backstep_batch)
+
 if(BACKSTEP_BUILD_CLI)
   add_subdirectory(src)
 endif()
@@ -75,6 +79,11 @@ endif()
 if(BACKSTEP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# So the examples cannot rot: built with the tree, their tests in ctest.
+if(BACKSTEP_BUILD_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 
 if(BACKSTEP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)

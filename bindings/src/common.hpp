@@ -30,6 +30,10 @@ namespace backstep::python {
 
 namespace py = pybind11;
 
+/// The docstring of every parameter struct's validate().
+inline constexpr const char* kValidateDoc =
+    "Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.";
+
 /// A C++ enum as a Python enum: a real `enum.Enum` / `enum.IntFlag` with
 /// pybind11 >= 3, a pybind11 enum (arithmetic for flags) before that.
 template <class E>
@@ -63,5 +67,7 @@ void bind_scenario(py::module_& m);  // ScenarioConfig, loader, ScenarioRun, log
 void bind_extras(py::module_& m);    // SigmoidNet and other optional parts
 void bind_run_float(py::module_& m); // ScenarioRunFloat
 void bind_peers(py::module_& m);     // pure pursuit, the NMPC's settings and its wheel loop (after bind_scenario)
+void bind_recorded_run(py::module_& m);  // RecordedRun: a log from a loop outside the core
+void bind_batch(py::module_& m);     // simulate_batch (src/backstep_batch/)
 
 }  // namespace backstep::python

@@ -13,6 +13,8 @@ PYBIND11_MODULE(_core, m) {
   backstep::python::bind_scenario(m);
   backstep::python::bind_run_float(m);
   backstep::python::bind_peers(m);
+  backstep::python::bind_recorded_run(m);
+  backstep::python::bind_batch(m);
 #ifdef BACKSTEP_VERSION
   m.attr("__version__") = BACKSTEP_VERSION;
 #endif

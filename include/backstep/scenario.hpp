@@ -16,16 +16,22 @@
 #include "backstep/identification.hpp"
 #include "backstep/latency_compensation.hpp"
 #include "backstep/nmpc_settings.hpp"
+#include "backstep/pose_filter.hpp"
 #include "backstep/pure_pursuit.hpp"
+#include "backstep/sigmoid_net_text.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
 
 namespace backstep {
 
+/// A list of 2-D points (the polygon's corners) in Eigen's aligned allocator.
 using Vec2List = std::vector<Vec2<double>, Eigen::aligned_allocator<Vec2<double>>>;
 
+/// The reference of a scenario: its shape and the parameters of that shape (the `trajectory.*` keys).
 struct TrajectoryConfig {
+  /// The trajectory's shape.
   enum class Type { linear, sinusoidal, rectangular, circular, waypoints };
+  /// which shape, and so which of the fields below apply
   Type type = Type::linear;
   // linear
   Vec2<double> start = Vec2<double>::Zero();  ///< [m] start point (linear, sinusoidal)
@@ -36,6 +42,7 @@ struct TrajectoryConfig {
   double amplitude = 1.0;          ///< A [m]
   double angular_frequency = 0.5;  ///< ω [rad/s]
   // rectangular (any polygon), visited in order at `speed`
+  /// [m], visited in order at speed (rectangular: any polygon)
   Vec2List corners = {Vec2<double>(0, 0), Vec2<double>(4, 0), Vec2<double>(4, 3), Vec2<double>(0, 3)};
   bool closed = true;  ///< back to the first corner
   // circular
@@ -44,12 +51,15 @@ struct TrajectoryConfig {
   double start_angle = -EIGEN_PI / 2;          ///< [rad] polar angle of the start point
   int direction = 1;                           ///< +1 counter-clockwise, −1 clockwise
   // waypoints (inline, or read from a CSV by the loader)
+  /// timed points (waypoints), inline or read from trajectory.csv by the loader
   std::vector<Waypoint<double>> waypoints;
+  /// how the waypoints are joined
   WaypointTrajectory<double>::Interpolation interpolation = WaypointTrajectory<double>::Interpolation::cubic;
 };
 
 /// The controller's configuration. `type` is one of controller_types().
 struct ControllerConfig {
+  /// one of controller_types()
   std::string type = "fixed";
   BacksteppingParams<double> backstepping;  ///< gains, limits, wheel PD (geometry from the nominal robot)
   GainTunerParams<double> adaptive;          ///< the gain tuner of the adaptive controllers
@@ -67,6 +77,7 @@ struct ControllerConfig {
   LatencyCompensation<double> latency_compensation;  ///< predict the pose over the measurement delay (any type)
   PurePursuitParams<double> pure_pursuit;           ///< the law of pure-pursuit (limits and wheel PD: backstepping's)
   NmpcSettings nmpc;                                ///< horizon, weights and solver of the Python NMPC
+  PoseFilterParams<double> pose_filter;              ///< complementary filter of the measured pose (any type)
 };
 
 /// The controller names the library knows, for help texts and errors.
@@ -85,19 +96,57 @@ inline const std::vector<std::string>& external_command_types() {
   return names;
 }
 
+/// What only a physics engine has (backstep.mujoco, the `mujoco:` section).
+/// Plain data: the core's planar plant ignores it.
+struct MujocoConfig {
+  double floor_friction = 1.0;  ///< μ, sliding friction between the wheels and the floor [-]
+  double timestep = 0;          ///< the engine's step [s], a divisor of the control period; 0: ≤ 1 ms (auto)
+  double payload_mass = 0;      ///< [kg] a point mass fixed to the chassis; 0 = none
+  Vec3<double> payload_offset = Vec3<double>::Zero();  ///< [m] its position from A: forward, left, up
+
+  /// The step the engine takes: `timestep`, or the longest divisor of the
+  /// control period not above 1 ms.
+  double engine_timestep(double control_period) const noexcept {
+    return timestep > 0 ? timestep : control_period / std::ceil(control_period / 1e-3 - 1e-9);
+  }
+
+  ParamError validate(double control_period) const noexcept {
+    ParamError e;
+    if (!(e = check_positive("mujoco.floor_friction", floor_friction)).ok()) return e;
+    if (!(e = check_nonnegative("mujoco.timestep", timestep)).ok()) return e;
+    if (timestep > 0) {
+      const double steps = std::round(control_period / timestep);
+      if (steps < 1 || std::abs(steps * timestep - control_period) > 1e-9 * control_period)
+        return {"mujoco.timestep", timestep,
+                "a divisor of simulation.control_period (a whole number of engine steps per control period)"};
+    }
+    if (!(e = check_nonnegative("mujoco.payload.mass", payload_mass)).ok()) return e;
+    for (int i = 0; i < 3; ++i)
+      if (!(e = check_finite("mujoco.payload.offset", payload_offset[i])).ok()) return e;
+    return {};
+  }
+};
+
+/// A whole scenario file: the run, the reference, the nominal and the simulated robot, the controller,
+/// the sensors. The loader (src/backstep_io) fills it; a key left out keeps the default here.
 struct ScenarioConfig {
+  /// the scenario's name (defaults to the file's stem)
   std::string name = "scenario";
   double duration = 20;                              ///< [s]
   Vec3<double> initial_pose = Vec3<double>::Zero();  ///< [m, m, rad]
   Vec2<double> initial_velocity = Vec2<double>::Zero();  ///< [m/s, rad/s]
   double control_period = 0.01;  ///< T [s]
   int substeps = 10;             ///< RK4 steps per period
+  /// the reference
   TrajectoryConfig trajectory;
   RobotParams<double> robot;  ///< the controller's nominal model
   PlantParams<double> plant;  ///< the simulated robot (its own parameters: model uncertainty)
+  /// which controller and its settings
   ControllerConfig controller;
   SensorParams<double> sensors;  ///< what the controller sees (odometry_geometry: filled from `robot`)
+  MujocoConfig mujoco;  ///< only for backstep.mujoco
 
+  /// The simulation's parameters in Scalar: period, substeps, duration, initial state and sensors.
   template <class Scalar>
   SimulationParams<Scalar> simulation_params() const {
     SimulationParams<Scalar> p;
@@ -134,6 +183,7 @@ RobotParams<Scalar> cast_robot(const RobotParams<double>& r) {
 }
 }  // namespace detail
 
+/// The trajectory c describes (throws InvalidParameter for an invalid shape).
 template <class Scalar>
 std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
   using T = TrajectoryConfig::Type;
@@ -165,6 +215,7 @@ std::unique_ptr<Trajectory<Scalar>> make_trajectory(const TrajectoryConfig& c) {
   return nullptr;
 }
 
+/// The simulated robot of s in Scalar: the plant's robot, friction, disturbance and motors.
 template <class Scalar>
 PlantParams<Scalar> plant_params(const ScenarioConfig& s) {
   PlantParams<Scalar> p;
@@ -184,6 +235,7 @@ PlantParams<Scalar> plant_params(const ScenarioConfig& s) {
   return p;
 }
 
+/// The back-stepping loop of s in Scalar, its geometry from the nominal robot.
 template <class Scalar>
 BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   const BacksteppingParams<double>& b = s.controller.backstepping;
@@ -202,6 +254,7 @@ BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
   return p;
 }
 
+/// The gain tuner of s in Scalar.
 template <class Scalar>
 GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   const GainTunerParams<double>& a = s.controller.adaptive;
@@ -216,9 +269,13 @@ GainTunerParams<Scalar> tuner_params(const ScenarioConfig& s) {
   p.leakage = Scalar(a.leakage);
   p.min_damping = Scalar(a.min_damping);
   p.dead_zone = a.dead_zone.cast<Scalar>();
+  p.limited_command = a.limited_command;
+  p.normalisation = a.normalisation;
+  p.normalisation_scale = Scalar(a.normalisation_scale);
   return p;
 }
 
+/// adaptive-nn's direct model of s in Scalar.
 template <class Scalar>
 DirectModelParams<Scalar> direct_model_params(const ScenarioConfig& s) {
   const DirectModelParams<double>& d = s.controller.direct_model;
@@ -231,9 +288,11 @@ DirectModelParams<Scalar> direct_model_params(const ScenarioConfig& s) {
   p.turn_scale = Scalar(d.turn_scale);
   p.online = d.online;
   p.warmup_periods = d.warmup_periods;
+  p.dead_zone = d.dead_zone.cast<Scalar>();
   return p;
 }
 
+/// adaptive-nn's identification run of s in Scalar.
 template <class Scalar>
 ExcitationParams<Scalar> excitation_params(const ScenarioConfig& s) {
   const ExcitationParams<double>& e = s.controller.excitation;
@@ -250,7 +309,7 @@ DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationRep
   if (!s.controller.direct_model_weights_text.empty()) {
     typename DirectModel<Scalar>::Net net = model.net();
     std::string error;
-    if (!net.from_text(s.controller.direct_model_weights_text, &error))
+    if (!from_text(net, s.controller.direct_model_weights_text, &error))
       throw std::invalid_argument("controller.direct_model.weights: " + error);
     model.set_initial_weights(net);
   } else if (s.controller.pretrain) {
@@ -263,6 +322,7 @@ DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationRep
   return model;
 }
 
+/// adaptive-nn: the gain tuner with the direct model's learnt sensitivity.
 template <class Scalar>
 using AdaptiveNnController = AdaptiveBacksteppingController<Scalar, DirectModel<Scalar>>;
 
@@ -272,19 +332,27 @@ std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s
 }  // namespace detail
 
 /// The controller `type` names, built for this scenario (`type` overrides
-/// the scenario's own when not empty), wrapped in a
-/// LatencyCompensatedController when controller.latency_compensation.delay
-/// is set. Throws std::invalid_argument for an unknown name.
+/// the scenario's own when not empty), wrapped, when configured, in a
+/// LatencyCompensatedController (controller.latency_compensation.delay) and
+/// around that a PoseFilteredController (controller.pose_filter): the
+/// measurement is filtered, then predicted over the delay. Throws
+/// std::invalid_argument for an unknown name.
 template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, const std::string& type = "") {
   std::unique_ptr<Controller<Scalar>> c = detail::make_bare_controller<Scalar>(s, type.empty() ? s.controller.type : type);
   const LatencyCompensation<double>& lc = s.controller.latency_compensation;
-  if (!(lc.delay > 0)) return c;
-  using Compensated = LatencyCompensatedController<Scalar>;
-  if (lc.delay > 256 * s.control_period * (1 + 1e-9))
-    throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
-                      "at most 256 control periods (the command history's capacity)"});
-  return std::make_unique<Compensated>(std::move(c), LatencyCompensation<Scalar>{Scalar(lc.delay)});
+  if (lc.delay > 0) {
+    if (lc.delay > 256 * s.control_period * (1 + 1e-9))
+      throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
+                        "at most 256 control periods (the command history's capacity)"});
+    c = std::make_unique<LatencyCompensatedController<Scalar>>(
+        std::move(c), LatencyCompensation<Scalar>{Scalar(lc.delay), lc.predictor, Scalar(lc.correction_time_constant),
+                                                  detail::cast_robot<Scalar>(s.robot)});
+  }
+  if (s.controller.pose_filter.time_constant > 0)
+    c = std::make_unique<PoseFilteredController<Scalar>>(
+        std::move(c), PoseFilterParams<Scalar>{Scalar(s.controller.pose_filter.time_constant)});
+  return c;
 }
 
 namespace detail {
@@ -318,17 +386,17 @@ std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s
 }
 }  // namespace detail
 
-/// The ExternalCommandController in `c` (itself, or inside the latency
-/// compensation's wrapper); nullptr if there is none.
+/// The ExternalCommandController in `c` (itself, or inside the pose
+/// filter's and the latency compensation's wrappers); nullptr if there is none.
 template <class Scalar>
 ExternalCommandController<Scalar>* external_command_of(Controller<Scalar>& c) noexcept {
   if (auto* e = dynamic_cast<ExternalCommandController<Scalar>*>(&c)) return e;
-  if (auto* w = dynamic_cast<LatencyCompensatedController<Scalar>*>(&c))
-    return dynamic_cast<ExternalCommandController<Scalar>*>(&w->inner());
+  if (auto* w = dynamic_cast<PoseFilteredController<Scalar>*>(&c)) return external_command_of(w->inner());
+  if (auto* w = dynamic_cast<LatencyCompensatedController<Scalar>*>(&c)) return external_command_of(w->inner());
   return nullptr;
 }
 
-/// The paper's four scenarios with MATH.md's defaults ("linear",
+/// The paper's four scenarios with the library's defaults ("linear",
 /// "sinusoidal", "rectangular", "circular"), plant = nominal model, and
 /// "circular_mismatch". The YAML files in config/scenarios/ describe the
 /// same (a test checks it).
@@ -375,6 +443,7 @@ inline ScenarioConfig paper_scenario(const std::string& name) {
   return s;
 }
 
+/// The paper's four scenarios: linear, sinusoidal, rectangular, circular.
 inline const std::vector<std::string>& paper_scenario_names() {
   static const std::vector<std::string> names = {"linear", "sinusoidal", "rectangular", "circular"};
   return names;
@@ -384,16 +453,23 @@ inline const std::vector<std::string>& paper_scenario_names() {
 template <class Scalar>
 class ScenarioRun {
  public:
+  /// Builds the trajectory, the plant and the controller of s (controller_type overrides
+  /// s.controller.type when not empty); throws InvalidParameter.
   explicit ScenarioRun(const ScenarioConfig& s, const std::string& controller_type = "")
       : trajectory_(make_trajectory<Scalar>(s.trajectory)),
         plant_(plant_params<Scalar>(s)),
         controller_(make_controller<Scalar>(s, controller_type)),
         simulation_(*trajectory_, plant_, *controller_, s.simulation_params<Scalar>()) {}
 
+  /// The simulation to step or run.
   Simulation<Scalar>& simulation() noexcept { return simulation_; }
+  /// The simulation (its log, state and faults).
   const Simulation<Scalar>& simulation() const noexcept { return simulation_; }
+  /// The controller in the loop.
   Controller<Scalar>& controller() noexcept { return *controller_; }
+  /// The simulated robot.
   const Plant<Scalar>& plant() const noexcept { return plant_; }
+  /// The reference.
   const Trajectory<Scalar>& trajectory() const noexcept { return *trajectory_; }
 
  private:

@@ -1,5 +1,5 @@
 // Scenario loading: YAML text → a private node tree that remembers where
-// every value came from (file and line, or --set) → overrides applied on the
+// every value came from (file and line, or an override) → overrides applied on the
 // tree → the key table walks it into a ScenarioConfig → the core's own
 // validators have the last word. See config_loader.hpp.
 #include "backstep_io/config_loader.hpp"
@@ -19,6 +19,8 @@
 #include <string_view>
 #include <type_traits>
 #include <utility>
+
+#include "backstep/sigmoid_net_text.hpp"
 
 namespace backstep::io {
 
@@ -44,14 +46,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // The node tree: YAML with provenance.
 
 struct Origin {
-  std::string file;  ///< display name: the path as given, or "--set"
-  int line = 0;      ///< 1-based, 0 unknown
-  std::string dir;   ///< what relative paths in this node are relative to ("" = cwd)
+  std::string file;          ///< display name: the path as given, or the overrides' name ("--set")
+  int line = 0;              ///< 1-based, 0 unknown
+  std::string dir;           ///< what relative paths in this node are relative to ("" = cwd)
+  bool is_override = false;  ///< the value came from an override, not from a file
 };
 
-const char* const kOverrideFile = "--set";
-
-bool from_override(const Origin& o) { return o.file == kOverrideFile; }
+bool from_override(const Origin& o) { return o.is_override; }
 
 [[noreturn]] void fail(const Origin& at, const std::string& key, const std::string& detail) {
   throw ConfigError(at.file, at.line, key, detail);
@@ -83,14 +84,44 @@ std::string join_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
 }
 
-Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const std::string& path) {
+// YAML aliases share one node in yaml-cpp, but the tree below copies every
+// reference: ten anchors of ten references each would make a billion nodes. A
+// scenario has a few hundred nodes (an inline waypoint list a few thousand),
+// so a document may expand to at most kMaxNodes nodes, kMaxDepth deep; the
+// depth cap also bounds the recursion (a chain of anchors nests deeper than
+// the text looks).
+constexpr std::size_t kMaxNodes = 100000;
+constexpr int kMaxDepth = 64;
+
+/// What the expansion of one document has used so far.
+struct Expansion {
+  std::size_t nodes = 0;
+};
+
+[[noreturn]] void fail_expansion(const Origin& at, const std::string& path, const std::string& what) {
+  // A path 64 levels deep is mostly "[0]": the message shows its start.
+  const std::string shown_path = path.size() > 48 ? path.substr(0, 48) + "..." : path;
+  fail(at, path, (path.empty() ? std::string() : shown_path + ": ") + what +
+                     " (each YAML alias expands to a copy; a long waypoint list belongs in trajectory.csv)");
+}
+
+/// `key_line` is the line of the innermost map key above this value: where
+/// the reference is written (an alias's own mark is its anchor's).
+Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, int key_line, const std::string& path,
+               int depth, Expansion& used) {
   Node n;
   n.at = file;
   // A null value's mark points at the next token: use the key's line.
-  // Override values have no line worth showing: they are "--set".
+  // Override values have no line worth showing: they are named by their origin ("--set").
   n.at.line = from_override(file)                       ? 0
               : (y.IsNull() || y.Mark().is_null()) ? fallback_line
                                                    : y.Mark().line + 1;
+  Origin holder = file;
+  holder.line = from_override(file) ? 0 : key_line;
+  if (++used.nodes > kMaxNodes)
+    fail_expansion(holder, path, "the document expands to more than " + std::to_string(kMaxNodes) + " values");
+  if (depth > kMaxDepth)
+    fail_expansion(holder, path, "nested more than " + std::to_string(kMaxDepth) + " levels deep");
   switch (y.Type()) {
     case YAML::NodeType::Undefined:
     case YAML::NodeType::Null:
@@ -105,7 +136,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
       n.kind = Node::Kind::seq;
       std::size_t i = 0;
       for (const YAML::Node& item : y) {
-        n.seq.push_back(from_yaml(item, file, n.at.line, path + "[" + std::to_string(i) + "]"));
+        n.seq.push_back(from_yaml(item, file, n.at.line, key_line, path + "[" + std::to_string(i) + "]", depth + 1, used));
         ++i;
       }
       break;
@@ -125,7 +156,7 @@ Node from_yaml(const YAML::Node& y, const Origin& file, int fallback_line, const
         const auto [pos, inserted] = first_line.emplace(key, key_at.line);
         if (!inserted)
           fail(key_at, full, full + ": duplicate key (first given at line " + std::to_string(pos->second) + ")");
-        n.map.push_back({key, key_at, from_yaml(it->second, file, key_at.line, full)});
+        n.map.push_back({key, key_at, from_yaml(it->second, file, key_at.line, key_at.line, full, depth + 1, used)});
       }
       break;
     }
@@ -144,7 +175,8 @@ Node parse_yaml(const std::string& text, const Origin& file, const std::string& 
     const std::string what = key_for_errors.empty() ? "not valid YAML: " : key_for_errors + ": not valid YAML: ";
     fail(at, key_for_errors, what + e.msg);
   }
-  return from_yaml(y, file, 1, "");
+  Expansion used;
+  return from_yaml(y, file, 1, 1, "", 0, used);
 }
 
 std::string read_text_file(const std::string& path, std::string* error) {
@@ -589,7 +621,7 @@ std::vector<Key> build_key_table() {
       fixed_list<2>("initial_velocity", {"m/s", "rad/s"}, kFinite, "robot start body velocity [v, omega]",
                 [](State& s) -> Vec2<double>& { return s.cfg.initial_velocity; }),
       custom("robot", "path or map", "", "", "the controller's nominal robot: a robot file (relative to this file; "
-             "it holds a top-level robot: map) or an inline map of robot.* keys", {}, "MATH.md default robot"),
+             "it holds a top-level robot: map) or an inline map of robot.* keys", {}, "the default robot"),
       // (robot.* and plant.robot.* keys are appended from robot_keys() below)
 
       number("simulation.control_period", "s", kPositive, "control period T",
@@ -759,6 +791,21 @@ std::vector<Key> build_key_table() {
              "predict the measured pose this far forward from the controller's own commands (set it to "
              "sensors.delay); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.latency_compensation.delay; }),
+      choice("controller.latency_compensation.predictor", {"model", "commands"},
+             "model: velocity through the nominal dynamics from the torques output, pose along its arcs; "
+             "commands: pose along the commands' arcs, velocity as measured",
+             [](State& s, const std::string& v) {
+               s.cfg.controller.latency_compensation.predictor =
+                   v == "commands" ? LatencyPredictor::commands : LatencyPredictor::model;
+             },
+             "model"),
+      number("controller.latency_compensation.correction_time_constant", "s", kNonNegative,
+             "low-pass time constant of the model predictor's error correction (0 = unfiltered)",
+             [](State& s) -> double& { return s.cfg.controller.latency_compensation.correction_time_constant; }),
+      number("controller.pose_filter.time_constant", "s", kNonNegative,
+             "complementary filter of the measured pose: dead-reckoned with the measured velocity, pulled to the "
+             "fix with gain dt/(tau + dt) (averages pose noise without lag); 0 = off",
+             [](State& s) -> double& { return s.cfg.controller.pose_filter.time_constant; }),
       boolean("controller.limits.physical",
               "clip the summed wheel torque and dv_c/dt to what keeps the caster and wheels on the floor and the "
               "wheels from slipping (robot.com_height, caster_offset, friction_coefficient)",
@@ -775,12 +822,12 @@ std::vector<Key> build_key_table() {
       boolean("controller.wheel_pd.curvature_keeping", "scale both torques together when one saturates",
               [](State& s) -> bool& { return s.cfg.controller.backstepping.wheel_pd.curvature_keeping; }),
 
-      // The gain tuner (adaptive-exact, adaptive-nn): MATH.md "Adaptive gain tuning".
+      // The gain tuner (adaptive-exact, adaptive-nn): docs/theory.md section 7.
       fixed_list<3>("controller.adaptive.cost_weights", {"-", "-", "-"}, kNonNegative,
                     "[gamma_x, gamma_y, gamma_theta] of J = 1/2 e^T Gamma e",
                     [](State& s) -> Vec3<double>& { return s.cfg.controller.adaptive.cost_weights; }),
       choice("controller.adaptive.gradient", {"full", "paper"},
-             "full: with the dT_e/dtheta term (MATH.md); paper: the paper's eq. 27",
+             "full: with the dT_e/dtheta term (docs/theory.md 7.2); paper: the paper's eq. 27",
              [](State& s, const std::string& v) {
                s.cfg.controller.adaptive.gradient = v == "paper" ? GradientForm::paper : GradientForm::full;
              },
@@ -830,11 +877,29 @@ std::vector<Key> build_key_table() {
                     "[delta_pos, delta_theta]: no adaptation while the error is within about the noise; "
                     "scale max(0, 1 - 1/rho), rho = |(e_pos/delta_pos, e_theta/delta_theta)|; 0 = off",
                     [](State& s) -> Vec2<double>& { return s.cfg.controller.adaptive.dead_zone; }),
+      choice("controller.adaptive.limited_command", {"zero", "secant"},
+             "dv_c/dgains of a clipped command: zero (the local derivative) or the secant's share of the change "
+             "the limit let through (robust to noise that makes a rate limit chatter)",
+             [](State& s, const std::string& v) {
+               s.cfg.controller.adaptive.limited_command =
+                   v == "secant" ? LimitedCommandSensitivity::secant : LimitedCommandSensitivity::zero;
+             },
+             "zero"),
+      choice("controller.adaptive.normalisation", {"none", "cost"},
+             "scaling of the gradient step: none (the paper's) or cost (G scaled to the kinematic one's size, the "
+             "gradient divided by eps^2 + |e|^2: one learning rate for every path and both adaptive controllers)",
+             [](State& s, const std::string& v) {
+               s.cfg.controller.adaptive.normalisation = v == "cost" ? StepNormalisation::cost : StepNormalisation::none;
+             },
+             "none"),
+      number("controller.adaptive.normalisation_scale", "m", kPositive,
+             "eps of the cost normalisation: below this error the step shrinks with the error's square",
+             [](State& s) -> double& { return s.cfg.controller.adaptive.normalisation_scale; }),
       number("controller.adaptive.min_damping", "", kNonNegative,
              "zeta_min: keep k_theta >= 2 zeta_min sqrt(k_y) (lateral mode damped); 0 = off",
              [](State& s) -> double& { return s.cfg.controller.adaptive.min_damping; }),
 
-      // The direct model of adaptive-nn (MATH.md "Two-layer sigmoid network").
+      // The direct model of adaptive-nn: docs/theory.md sections 8.2 and 9.
       number("controller.direct_model.learning_rate", "", kPositive, "online SGD step of the network",
              [](State& s) -> double& { return s.cfg.controller.direct_model.training.learning_rate; }),
       number("controller.direct_model.momentum", "", kNonNegative, "SGD momentum beta in [0, 1)",
@@ -856,6 +921,10 @@ std::vector<Key> build_key_table() {
       integer("controller.direct_model.warmup_periods", "", kNonNegative,
               "periods of online training before its Jacobian is used (not after pre-training)",
               [](State& s) -> int& { return s.cfg.controller.direct_model.warmup_periods; }),
+      fixed_list<3>("controller.direct_model.dead_zone", {"m", "m", "rad"}, kNonNegative,
+                    "[dx, dy, dtheta] of the one-period increment: online learning scaled by max(0, 1 - 1/rho), "
+                    "rho = |prediction error / dead_zone|, so errors the size of the noise teach nothing; 0 = off",
+                    [](State& s) -> Vec3<double>& { return s.cfg.controller.direct_model.dead_zone; }),
       custom("controller.direct_model.weights", "path", "", "a weights file of `backstep identify`",
              "start weights (SigmoidNet text format); when given, no pre-training",
              [](State& s, const Node& n, const std::string& p) { s.weights = get_string(n, p); }, "none"),
@@ -989,6 +1058,18 @@ std::vector<Key> build_key_table() {
              [](State& s) -> double& { return s.cfg.controller.nmpc.tolerance; }),
       boolean("controller.nmpc.warm_start", "start each solve from the last solution, shifted",
               [](State& s) -> bool& { return s.cfg.controller.nmpc.warm_start; }),
+
+      // The physics engine (backstep.mujoco, `python -m backstep mujoco`); the planar plant ignores these.
+      number("mujoco.floor_friction", "", kPositive, "mu, sliding friction between the wheels and the floor",
+             [](State& s) -> double& { return s.cfg.mujoco.floor_friction; }),
+      number("mujoco.timestep", "s", kNonNegative,
+             "the engine's step, a divisor of simulation.control_period; 0: the longest divisor <= 1 ms",
+             [](State& s) -> double& { return s.cfg.mujoco.timestep; }),
+      number("mujoco.payload.mass", "kg", kNonNegative, "a point mass fixed to the chassis (0 = none)",
+             [](State& s) -> double& { return s.cfg.mujoco.payload_mass; }),
+      fixed_list<3>("mujoco.payload.offset", {"m", "m", "m"}, kFinite,
+                    "the payload's position from the axle midpoint A [forward, left, up]",
+                    [](State& s) -> Vec3<double>& { return s.cfg.mujoco.payload_offset; }),
   };
   for (Key& k : t)
     if (k.path == "robot") k.doc_only = true;  // `robot:` is expanded before the walk
@@ -1122,6 +1203,7 @@ struct Loader {
   State s;
   Node root;
   Origin file;  ///< the scenario file (line 0)
+  std::string overrides_name = kDefaultOverridesName;  ///< what errors in an override name as its file
 
   /// `robot: path` → the map inside that robot file, in place.
   void resolve_robot(Node& robot, const Origin& key_at) {
@@ -1171,10 +1253,9 @@ struct Loader {
 
   /// `KEY=VALUE`, the value parsed as YAML, set on the tree.
   void apply_override(const std::string& text) {
-    const Origin o{kOverrideFile, 0, ""};
+    const Origin o{overrides_name, 0, "", true};
     const auto eq = text.find('=');
-    if (eq == std::string::npos)
-      fail(o, "", "'" + text + "': expected KEY=VALUE, e.g. --set controller.gains.k_y=5");
+    if (eq == std::string::npos) fail(o, "", "'" + text + "': expected KEY=VALUE, e.g. controller.gains.k_y=5");
     std::string key = text.substr(0, eq);
     key.erase(0, key.find_first_not_of(" \t"));
     key.erase(key.find_last_not_of(" \t") + 1);
@@ -1298,7 +1379,7 @@ struct Loader {
     s.cfg.controller.direct_model_weights_text = read_text_file(path, &error);
     if (!error.empty()) fail(at, key, key + " = " + s.weights + ": cannot read " + path + ": " + error);
     DirectModel<double>::Net net;
-    if (!net.from_text(s.cfg.controller.direct_model_weights_text, &error))
+    if (!from_text(net, s.cfg.controller.direct_model_weights_text, &error))
       fail(at, key, key + " = " + s.weights + ": " + error);
   }
 
@@ -1406,6 +1487,7 @@ struct Loader {
       fail_param(e, "robot.", "plant.robot.", note);
     }
     if (!(e = c.simulation_params<double>().validate()).ok()) fail_param(e);
+    if (!(e = c.mujoco.validate(c.control_period)).ok()) fail_param(e);
     if (!(e = backstepping_params<double>(c).validate()).ok()) fail_param(e);
     if (!(e = c.controller.pure_pursuit.validate()).ok()) fail_param(e);
     if (!(e = c.controller.nmpc.validate()).ok()) fail_param(e);
@@ -1428,8 +1510,9 @@ struct Loader {
   }
 
   ScenarioConfig load(const std::string& text, const std::string& display, const std::vector<std::string>& overrides,
-                      const std::string& base_dir, const std::string& default_name) {
+                      const std::string& base_dir, const std::string& default_name, const std::string& overrides_as) {
     file = Origin{display, 0, base_dir};
+    overrides_name = overrides_as;
     root = parse_yaml(text, file, "");
     if (root.kind == Node::Kind::null)
       fail(Origin{display, 1, base_dir}, "", "empty file: expected a map of scenario keys (see config/README.md)");
@@ -1448,16 +1531,19 @@ std::string file_stem(const std::string& path) { return fs::path(path).stem().st
 
 }  // namespace
 
-ScenarioConfig load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+ScenarioConfig load_scenario(const std::string& path, const std::vector<std::string>& overrides,
+                             const std::string& overrides_name) {
   std::string error;
   const std::string text = read_text_file(path, &error);
   if (!error.empty()) throw ConfigError(path, 0, "", "cannot read scenario file: " + error);
-  return Loader().load(text, path, overrides, fs::path(path).parent_path().string(), file_stem(path));
+  return Loader().load(text, path, overrides, fs::path(path).parent_path().string(), file_stem(path),
+                       overrides_name);
 }
 
 ScenarioConfig load_scenario_string(const std::string& yaml, const std::string& name_for_errors,
-                                    const std::vector<std::string>& overrides, const std::string& base_dir) {
-  return Loader().load(yaml, name_for_errors, overrides, base_dir, file_stem(name_for_errors));
+                                    const std::vector<std::string>& overrides, const std::string& base_dir,
+                                    const std::string& overrides_name) {
+  return Loader().load(yaml, name_for_errors, overrides, base_dir, file_stem(name_for_errors), overrides_name);
 }
 
 RobotParams<double> load_robot(const std::string& path) {

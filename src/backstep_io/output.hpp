@@ -18,7 +18,13 @@ namespace backstep::io {
 /// with std::to_chars: about 1.5 s per 10⁶ rows (450 MB). Throws
 /// std::runtime_error when the file cannot be written.
 void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log);
+/// The same for a float run's log (values as %.9g).
 void write_log_csv(const std::string& path, const std::vector<LogRow<float>>& log);
+/// The same with more columns after the core's: `extra_names` and, row-major,
+/// log.size() x extra_names.size() values at `extra` (a physics engine's slip,
+/// pitch, contact forces).
+void write_log_csv(const std::string& path, const std::vector<LogRow<double>>& log,
+                   const std::vector<std::string>& extra_names, const double* extra);
 
 /// What the metrics are of.
 struct RunInfo {
@@ -28,6 +34,17 @@ struct RunInfo {
   double control_period = 0;     ///< T [s]
   long faults = 0;               ///< periods whose controller step faulted
 };
+
+/// One metric as metrics.json names it ("position_iae_m_s", ...) and its value.
+struct MetricField {
+  const char* key;
+  double value;      ///< non-finite: null in JSON
+  bool integer;      ///< written as an integer ("samples")
+};
+
+/// Every metric of `m` in metrics.json's order, with its key: what
+/// metrics_to_json writes and simulate_batch's columns are named by.
+std::vector<MetricField> metric_fields(const Metrics& m);
 
 /// The metrics as JSON text:
 /// `{"scenario": ..., "controller": ..., "scalar": ..., "control_period_s": ...,

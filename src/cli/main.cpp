@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "backstep/scenario.hpp"
+#include "backstep/sigmoid_net_text.hpp"
 #include "backstep_io/config_loader.hpp"
 #include "backstep_io/output.hpp"
 
@@ -217,7 +218,7 @@ int cmd_identify(const std::string& scenario, const std::vector<std::string>& se
   if (path.has_parent_path()) prepare_out_dir(path.parent_path().string());
   backstep::IdentificationReport report;
   const backstep::DirectModel<double> model = backstep::make_direct_model<double>(cfg, &report);
-  const std::string text = model.net().to_text();
+  const std::string text = to_text(model.net());
   std::FILE* f = std::fopen(out.c_str(), "wb");
   if (!f) throw UsageError("--out " + out + ": cannot open for writing: " + std::strerror(errno));
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
@@ -266,7 +267,9 @@ int run_cli(int argc, char** argv) {
       ->type_name("DIR");
   run->add_flag("--float", use_float, "Simulate in single precision (default: double)");
   run->footer("The log has one row per control period (duration / simulation.control_period rows), columns "
-              "t,x,y,theta,x_r,...,status in SI units. Scenario keys: config/README.md or `backstep keys`.");
+              "t,x,y,theta,x_r,...,status in SI units. Scenario keys: config/README.md or `backstep keys`. "
+              "MCAP for Foxglove comes from the Python package: python -m backstep run SCENARIO.yaml "
+              "--mcap FILE.mcap (Debian has no MCAP library for C++).");
 
   std::string config_dir, demo_out;
   bool demo_float = false;

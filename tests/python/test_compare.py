@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+import re
+import sys
 
 import pytest
 
 import backstep
 from backstep.cli import main
-from backstep.compare import load_comparison
+from backstep.compare import load_comparison, run_comparison
 from backstep.figures import FIGURES
+from conftest import optional
 
 
 def tiny_config(tmp_path, scenarios, controllers):
@@ -57,6 +60,21 @@ def test_compare_config_errors(tmp_path, scenarios):
     assert main(["compare", str(bad), "--out", str(tmp_path / "o")]) == 2
 
 
+@pytest.mark.parametrize("where, text", [
+    ("gain_sets.bad", "gain_sets:\n  bad: {controller.gains.k_yy: 3}\n"),
+    ("overrides or --set", "overrides: {controller.gains.k_yy: 3}\n"),
+])
+def test_compare_override_errors_name_the_config_entry(tmp_path, scenarios, where, text):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\ncontrollers: [fixed]\n{text}")
+    with pytest.raises(backstep.ConfigError) as e:
+        run_comparison(load_comparison(str(bad)), str(tmp_path / "o"), jobs=1, figures=False, echo=lambda s: None,
+                       html=False)
+    # The config file and the entry the override came from (a path outside the working directory stays absolute).
+    assert str(e.value).startswith(f"{bad}: {where}: controller.gains.k_yy: unknown key; did you mean "
+                                   f"controller.gains.k_y?")
+
+
 def test_paper_config_names_existing_files(repo):
     cfg = load_comparison(str(repo / "config" / "paper.yaml"))
     assert [s.display for s in cfg.scenarios if not s.extra] == [
@@ -77,3 +95,41 @@ def test_run_command_writes_log_and_metrics(tmp_path, scenarios, capsys):
     assert (out / "fig1_path.png").stat().st_size > 10_000
     assert main(["run", str(scenarios / "linear.yaml"), "--controller", "nope", "--out", str(out)]) == 2
     assert "nope" in capsys.readouterr().err
+
+
+def test_report_html_adds_a_page_and_changes_nothing_else(tmp_path, scenarios, capsys, monkeypatch):
+    """report.html is one more file: report.md, summary.json and every PNG are the same bytes without
+    it (--no-html), and without plotly compare says what to install and writes the rest."""
+    optional("plotly", "report")
+    cfg = tmp_path / "one.yaml"
+    cfg.write_text(f"title: one\nscenarios: [{scenarios / 'circular.yaml'}]\ncontrollers: [fixed, adaptive-exact]\n"
+                   "gain_sets: {paper: {}}\noverrides: {duration: 2.0}\n")
+
+    def files(d):
+        # The run's wall time (report.md's "in 2.4 s", summary.json's "seconds") is the one thing that may differ.
+        def bytes_of(p):
+            data = p.read_bytes()
+            if p.name == "report.md":
+                data = re.sub(rb" in [0-9.]+ s;", b" in _ s;", data, count=1)
+            if p.name == "summary.json":
+                data = re.sub(rb'"seconds": [0-9.e+-]+', b'"seconds": _', data, count=1)
+            return data
+
+        return {p.relative_to(d).as_posix(): bytes_of(p) for p in sorted(d.rglob("*")) if p.is_file()}
+
+    with_html, without = tmp_path / "html", tmp_path / "plain"
+    assert main(["compare", str(cfg), "--out", str(with_html), "--jobs", "1"]) == 0
+    assert "interactive: " in capsys.readouterr().out
+    assert main(["compare", str(cfg), "--out", str(without), "--jobs", "1", "--no-html"]) == 0
+    assert "interactive: " not in capsys.readouterr().out
+    a, b = files(with_html), files(without)
+    assert set(a) - set(b) == {"report.html"} and set(b) <= set(a)
+    assert len(b) == 1 + 1 + 1 + 7  # report.md, summary.json, summary_iae.png, the seven figures
+    for name in b:
+        assert a[name] == b[name], name
+
+    monkeypatch.setitem(sys.modules, "plotly", None)  # import plotly raises ImportError
+    missing = tmp_path / "missing"
+    assert main(["compare", str(cfg), "--out", str(missing), "--jobs", "1"]) == 0
+    assert "report.html skipped: plotly is not installed (pip install 'backstep[report]')" in capsys.readouterr().out
+    assert set(files(missing)) == set(b)

@@ -9,12 +9,11 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'ExternalCommandController', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'NmpcSettings', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PurePursuitController', 'PurePursuitParams', 'PursuitState', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'body_to_wheel', 'circle_segment_exit', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'curvature_regulated_speed', 'external_command_types', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'lookahead_distance', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'pure_pursuit_curvature', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'MujocoConfig', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
     """
-    command_held: typing.ClassVar[Status]
     command_limited: typing.ClassVar[Status]
     fault_invalid_dt: typing.ClassVar[Status]
     fault_invalid_input: typing.ClassVar[Status]
@@ -77,7 +76,7 @@ class WheelGeometry:
         ...
 class RobotParams:
     """
-    Physical parameters of the robot (MATH.md defaults), SI units.
+    Physical parameters of the robot (the default robot of config/robot.yaml), SI units.
     """
     def __init__(self, **kwargs) -> None:
         """
@@ -198,7 +197,9 @@ class WheelFriction:
     def __repr__(self) -> str:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def viscous(self) -> float:
         """
@@ -234,13 +235,19 @@ class ReducedDynamics:
         M_bar = S^T M S (diagonal: M_v, M_omega).
         """
     def mass_matrix_inverse(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
-        ...
+        """
+        The inverse of the reduced mass matrix M-bar.
+        """
     @property
     def friction(self) -> WheelFriction:
-        ...
+        """
+        The WheelFriction it was built with.
+        """
     @property
     def robot(self) -> RobotParams:
-        ...
+        """
+        The RobotParams it was built for.
+        """
 class TorqueDisturbance:
     """
     Bounded additive torque per wheel: bias + amplitude sin(2 pi f t + phase), [right, left].
@@ -256,7 +263,9 @@ class TorqueDisturbance:
         The torque noise held over control period k [N m].
         """
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -336,13 +345,17 @@ class ActuatorParams:
     def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0, stall_torque: typing.SupportsFloat | typing.SupportsIndex = ..., no_load_speed: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         ...
     def active(self) -> bool:
-        ...
+        """
+        True when the lag or the torque-speed limit is on.
+        """
     def limit(self, torque: typing.SupportsFloat | typing.SupportsIndex, wheel_speed: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
         The torque a motor turning at wheel_speed delivers when asked for torque [N m].
         """
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def no_load_speed(self) -> float:
         """
@@ -371,13 +384,43 @@ class PlantParams:
     """
     Everything that defines the simulated robot.
     """
-    actuator: ActuatorParams
-    disturbance: TorqueDisturbance
-    friction: WheelFriction
-    robot: RobotParams
     def __init__(self, robot: RobotParams = ..., friction: WheelFriction = ..., disturbance: TorqueDisturbance = ..., actuator: ActuatorParams = ...) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def actuator(self) -> ActuatorParams:
+        """
+        the motors: ActuatorParams
+        """
+    @actuator.setter
+    def actuator(self, arg0: ActuatorParams) -> None:
+        ...
+    @property
+    def disturbance(self) -> TorqueDisturbance:
+        """
+        TorqueDisturbance on the wheels
+        """
+    @disturbance.setter
+    def disturbance(self, arg0: TorqueDisturbance) -> None:
+        ...
+    @property
+    def friction(self) -> WheelFriction:
+        """
+        WheelFriction on the wheels
+        """
+    @friction.setter
+    def friction(self, arg0: WheelFriction) -> None:
+        ...
+    @property
+    def robot(self) -> RobotParams:
+        """
+        the physical RobotParams
+        """
+    @robot.setter
+    def robot(self, arg0: RobotParams) -> None:
         ...
 class Plant:
     """
@@ -399,10 +442,14 @@ class Plant:
         """
     @property
     def dynamics(self) -> ReducedDynamics:
-        ...
+        """
+        The ReducedDynamics it integrates.
+        """
     @property
     def params(self) -> PlantParams:
-        ...
+        """
+        The PlantParams it was built with.
+        """
 class ReferenceSample:
     """
     One sample of a reference: pose q_r, v_r, omega_r and their rates.
@@ -505,7 +552,9 @@ class WaypointTrajectory(Trajectory):
         """
     @property
     def end_time(self) -> float:
-        ...
+        """
+        The last waypoint's time [s].
+        """
     @property
     def points(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
         """
@@ -513,39 +562,51 @@ class WaypointTrajectory(Trajectory):
         """
     @property
     def start_time(self) -> float:
-        ...
+        """
+        The first waypoint's time [s].
+        """
 class KanayamaGains:
     """
     Kanayama's gains K_x [1/s], K_y [1/m^2], K_theta [1/m].
     """
     @staticmethod
     def from_vector(k: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> KanayamaGains:
-        ...
+        """
+        The gains from [K_x, K_y, K_theta].
+        """
     def __init__(self, k_x: typing.SupportsFloat | typing.SupportsIndex = 1.0, k_y: typing.SupportsFloat | typing.SupportsIndex = 55.0, k_theta: typing.SupportsFloat | typing.SupportsIndex = 15.0) -> None:
         ...
     def __repr__(self) -> str:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     def vector(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         """
         [K_x, K_y, K_theta]
         """
     @property
     def k_theta(self) -> float:
-        ...
+        """
+        K_theta [1/m]
+        """
     @k_theta.setter
     def k_theta(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_x(self) -> float:
-        ...
+        """
+        K_x [1/s]
+        """
     @k_x.setter
     def k_x(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_y(self) -> float:
-        ...
+        """
+        K_y [1/m^2]
+        """
     @k_y.setter
     def k_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
@@ -556,7 +617,9 @@ class VelocityLimits:
     def __init__(self, v_max: typing.SupportsFloat | typing.SupportsIndex = 1.5, omega_max: typing.SupportsFloat | typing.SupportsIndex = 4.0, accel_max: typing.SupportsFloat | typing.SupportsIndex = 5.0, alpha_max: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def accel_max(self) -> float:
         """
@@ -610,7 +673,9 @@ class KanayamaOutput:
         """
     @property
     def status(self) -> Status:
-        ...
+        """
+        Status of the step (bit flags; is_fault(status) for the safe fallback)
+        """
     @property
     def unlimited(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -632,10 +697,14 @@ class KanayamaController:
         """
     @property
     def last_command(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
+        """
+        The last command [v_c, omega_c], from which the acceleration limit works.
+        """
     @property
     def limits(self) -> VelocityLimits:
-        ...
+        """
+        The VelocityLimits it was built with.
+        """
 class WheelPdParams:
     """
     The PD wheel-speed loop: tau = K_P e_c + K_D de_c/dt, saturated.
@@ -643,7 +712,9 @@ class WheelPdParams:
     def __init__(self, kp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [5, 5], kd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.02, 0.02], derivative_filter: typing.SupportsFloat | typing.SupportsIndex = 0.02, torque_max: typing.SupportsFloat | typing.SupportsIndex = 10.0, curvature_keeping: bool = True) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def curvature_keeping(self) -> bool:
         """
@@ -700,7 +771,9 @@ class WheelPdOutput:
         """
     @property
     def status(self) -> Status:
-        ...
+        """
+        Status of the step (bit flags; is_fault(status) for the safe fallback)
+        """
     @property
     def torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -713,12 +786,18 @@ class WheelPd:
     def __init__(self, params: WheelPdParams = ...) -> None:
         ...
     def reset(self) -> None:
-        ...
+        """
+        Forget the derivative history (the next step's de_c/dt is zero).
+        """
     def step(self, wheel_speed_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], wheel_speed: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> WheelPdOutput:
-        ...
+        """
+        One period: the torques for the wheel-speed command and the measured wheel speeds [rad/s].
+        """
     @property
     def params(self) -> WheelPdParams:
-        ...
+        """
+        The WheelPdParams it was built with.
+        """
 class GradientForm(enum.Enum):
     """
     Which gradient the gain tuner follows.
@@ -728,15 +807,34 @@ class GradientForm(enum.Enum):
     @classmethod
     def __new__(cls, value):
         ...
+class LimitedCommandSensitivity(enum.Enum):
+    """
+    dv_c/dgains of a command a limit clipped: zero or the secant's share.
+    """
+    secant: typing.ClassVar[LimitedCommandSensitivity]
+    zero: typing.ClassVar[LimitedCommandSensitivity]
+    @classmethod
+    def __new__(cls, value):
+        ...
+class StepNormalisation(enum.Enum):
+    """
+    How the gain tuner scales its step: none (the paper's) or cost.
+    """
+    cost: typing.ClassVar[StepNormalisation]
+    none: typing.ClassVar[StepNormalisation]
+    @classmethod
+    def __new__(cls, value):
+        ...
 class GainTunerParams:
     """
     Online gradient-descent tuning of Kanayama's gains (controller.adaptive).
     """
-    gradient: GradientForm
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def adapt(self) -> typing.Annotated[numpy.typing.NDArray[numpy.bool], "[3, 1]"]:
         """
@@ -762,20 +860,34 @@ class GainTunerParams:
     def dead_zone(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
         ...
     @property
-    def gradient_scale(self) -> float:
+    def gradient(self) -> GradientForm:
+        """
+        GradientForm: paper or full (with the dT_e/dtheta term; the default)
+        """
+    @gradient.setter
+    def gradient(self, arg0: GradientForm) -> None:
         ...
+    @property
+    def gradient_scale(self) -> float:
+        """
+        g0: gradients much larger are scaled towards a step of eta g0; 0 = off
+        """
     @gradient_scale.setter
     def gradient_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_max(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        upper bounds of the projection
+        """
     @k_max.setter
     def k_max(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
     def k_min(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        lower bounds of the projection (> 0)
+        """
     @k_min.setter
     def k_min(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
@@ -796,12 +908,36 @@ class GainTunerParams:
     def learning_rate(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
+    def limited_command(self) -> LimitedCommandSensitivity:
+        """
+        LimitedCommandSensitivity of a clipped command
+        """
+    @limited_command.setter
+    def limited_command(self, arg0: LimitedCommandSensitivity) -> None:
+        ...
+    @property
     def min_damping(self) -> float:
         """
         zeta_min
         """
     @min_damping.setter
     def min_damping(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def normalisation(self) -> StepNormalisation:
+        """
+        StepNormalisation of the gradient step
+        """
+    @normalisation.setter
+    def normalisation(self, arg0: StepNormalisation) -> None:
+        ...
+    @property
+    def normalisation_scale(self) -> float:
+        """
+        eps [m] of the cost normalisation
+        """
+    @normalisation_scale.setter
+    def normalisation_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class GainTuner:
     """
@@ -810,31 +946,50 @@ class GainTuner:
     def __init__(self, params: GainTunerParams = ..., initial: KanayamaGains = ...) -> None:
         ...
     def reset(self, initial: KanayamaGains) -> None:
-        ...
+        """
+        Back to the given gains, the gradient zero.
+        """
     def step(self, error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], sensitivity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 2]"], command_gain_sensitivity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 3]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> Status:
         """
         One adaptation step; returns the Status.
         """
     @property
     def gain_vector(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        The current gains as [K_x, K_y, K_theta].
+        """
     @property
     def gains(self) -> KanayamaGains:
-        ...
+        """
+        The current KanayamaGains.
+        """
     @property
     def last_gradient(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
-        ...
+        """
+        dJ/d(gains) of the last valid step (before normalisation).
+        """
     @property
     def params(self) -> GainTunerParams:
-        ...
+        """
+        The GainTunerParams it was built with.
+        """
 class PhysicalLimits:
     """
     controller.limits.physical: clip the summed torque and dv_c/dt to the traction and tipping limits of `robot` (its com_height, caster_offset, friction_coefficient).
     """
-    enabled: bool
     def __init__(self, enabled: bool = False, robot: RobotParams = ...) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def enabled(self) -> bool:
+        """
+        whether the limits apply (off by default)
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
         ...
     @property
     def robot(self) -> RobotParams:
@@ -852,10 +1007,14 @@ class TorqueSumRange:
         ...
     @property
     def hi(self) -> float:
-        ...
+        """
+        the highest tau_R + tau_L [N m]
+        """
     @property
     def lo(self) -> float:
-        ...
+        """
+        the lowest tau_R + tau_L [N m]
+        """
 class TractionLimits:
     """
     The summed wheel torque that keeps the caster and the wheels on the floor and the wheels from slipping (traction_limits.hpp). Raises ValueError for a robot that cannot stand on its supports.
@@ -878,13 +1037,35 @@ class BacksteppingParams:
     """
     Gains, limits, wheel PD and nominal geometry of a back-stepping controller.
     """
-    gains: KanayamaGains
-    geometry: WheelGeometry
-    limits: VelocityLimits
-    wheel_pd: WheelPdParams
     def __init__(self, gains: KanayamaGains = ..., limits: VelocityLimits = ..., wheel_pd: WheelPdParams = ..., geometry: WheelGeometry = ..., physical: PhysicalLimits = ...) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def gains(self) -> KanayamaGains:
+        """
+        KanayamaGains
+        """
+    @gains.setter
+    def gains(self, arg0: KanayamaGains) -> None:
+        ...
+    @property
+    def geometry(self) -> WheelGeometry:
+        """
+        the controller's nominal WheelGeometry (R, L) for inverse kinematics
+        """
+    @geometry.setter
+    def geometry(self, arg0: WheelGeometry) -> None:
+        ...
+    @property
+    def limits(self) -> VelocityLimits:
+        """
+        VelocityLimits of the command
+        """
+    @limits.setter
+    def limits(self, arg0: VelocityLimits) -> None:
         ...
     @property
     def physical(self) -> PhysicalLimits:
@@ -893,6 +1074,14 @@ class BacksteppingParams:
         """
     @physical.setter
     def physical(self, arg0: PhysicalLimits) -> None:
+        ...
+    @property
+    def wheel_pd(self) -> WheelPdParams:
+        """
+        WheelPdParams of the wheel-velocity loop
+        """
+    @wheel_pd.setter
+    def wheel_pd(self, arg0: WheelPdParams) -> None:
         ...
 class ControlOutput:
     """
@@ -917,7 +1106,9 @@ class ControlOutput:
         """
     @property
     def status(self) -> Status:
-        ...
+        """
+        Status of the step (bit flags; is_fault(status) for the safe fallback)
+        """
     @property
     def torque(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -944,7 +1135,9 @@ class Controller:
         """
     @property
     def name(self) -> str:
-        ...
+        """
+        The controller type ("fixed", "adaptive-exact", ...).
+        """
 class FixedGainController(Controller):
     """
     Back-stepping with constant gains ("fixed").
@@ -953,7 +1146,7 @@ class FixedGainController(Controller):
         ...
 class Metrics:
     """
-    The metrics of one run (MATH.md 'Metrics'); NaN reach time: never settled.
+    The metrics of one run (docs/theory.md section 12); NaN reach time: never settled.
     """
     def __init__(self) -> None:
         ...
@@ -1028,6 +1221,11 @@ class Metrics:
         [m]
         """
     @property
+    def position_steady_max(self) -> float:
+        """
+        max over the last 20 % [m]
+        """
+    @property
     def position_steady_rms(self) -> float:
         """
         RMS over the last 20 % [m]
@@ -1064,9 +1262,13 @@ class MetricsAccumulator:
     def __init__(self, period: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> None:
         ...
     def add(self, t: typing.SupportsFloat | typing.SupportsIndex, error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], omega_c: typing.SupportsFloat | typing.SupportsIndex, torque: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], saturated: bool = False) -> None:
-        ...
+        """
+        Add one period: t [s], the error [e_x, e_y, e_theta], the measured [v, omega], omega_c, the torques [tau_R, tau_L] and whether a torque saturated.
+        """
     def result(self) -> Metrics:
-        ...
+        """
+        The Metrics of the periods added so far.
+        """
 class TrainOptions:
     """
     SGD settings of a SigmoidNet.
@@ -1074,7 +1276,9 @@ class TrainOptions:
     def __init__(self, learning_rate: typing.SupportsFloat | typing.SupportsIndex = 0.01, momentum: typing.SupportsFloat | typing.SupportsIndex = 0.0, weight_decay: typing.SupportsFloat | typing.SupportsIndex = 0.0, gradient_clip: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def gradient_clip(self) -> float:
         """
@@ -1085,19 +1289,25 @@ class TrainOptions:
         ...
     @property
     def learning_rate(self) -> float:
-        ...
+        """
+        eta > 0, the SGD step
+        """
     @learning_rate.setter
     def learning_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def momentum(self) -> float:
-        ...
+        """
+        beta in [0, 1)
+        """
     @momentum.setter
     def momentum(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def weight_decay(self) -> float:
-        ...
+        """
+        lambda >= 0, L2 on the weights (not the biases)
+        """
     @weight_decay.setter
     def weight_decay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
@@ -1108,7 +1318,6 @@ class SigmoidNet:
     hidden_units: typing.ClassVar[int] = 10
     inputs: typing.ClassVar[int] = 4
     outputs: typing.ClassVar[int] = 3
-    train_options: TrainOptions
     def __init__(self, options: TrainOptions = ...) -> None:
         ...
     def forward(self, x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[4, 1]"]) -> Status:
@@ -1161,35 +1370,71 @@ class SigmoidNet:
         ...
     @property
     def has_forward(self) -> bool:
-        ...
+        """
+        True when the activations belong to the current weights (a forward() since the last change)
+        """
     @property
     def hidden(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[10, 1]"]:
-        ...
+        """
+        sigma of the last forward()
+        """
     @property
     def last_step_clipped(self) -> bool:
-        ...
+        """
+        True if the last training step's gradient was clipped
+        """
     @property
     def output(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        y of the last forward()
+        """
+    @property
+    def train_options(self) -> TrainOptions:
+        """
+        the TrainOptions in use (validated when set)
+        """
+    @train_options.setter
+    def train_options(self, arg1: TrainOptions) -> None:
         ...
 class DirectModelParams:
     """
     The direct-model network of adaptive-nn (controller.direct_model).
     """
-    online: bool
-    training: TrainOptions
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def dead_zone(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [dx m, dy m, dtheta rad] dead zone of online learning on the prediction error (0: off)
+        """
+    @dead_zone.setter
+    def dead_zone(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
     def init_scale(self) -> float:
-        ...
+        """
+        uniform +-scale; 0 = Xavier-like 1/sqrt(fan_in)
+        """
     @init_scale.setter
     def init_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def seed(self) -> int:
+    def online(self) -> bool:
+        """
+        train every period (off: a frozen, pre-trained model)
+        """
+    @online.setter
+    def online(self, arg0: bool) -> None:
         ...
+    @property
+    def seed(self) -> int:
+        """
+        of the weight initialisation
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1202,6 +1447,14 @@ class DirectModelParams:
     def speed_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def training(self) -> TrainOptions:
+        """
+        TrainOptions of the online SGD
+        """
+    @training.setter
+    def training(self, arg0: TrainOptions) -> None:
+        ...
+    @property
     def turn_scale(self) -> float:
         """
         omega_s [rad/s]
@@ -1211,7 +1464,9 @@ class DirectModelParams:
         ...
     @property
     def warmup_periods(self) -> int:
-        ...
+        """
+        periods before its Jacobian is used (the tuner holds the gains until then)
+        """
     @warmup_periods.setter
     def warmup_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1235,7 +1490,6 @@ class TrajectoryConfig:
         @classmethod
         def __new__(cls, value):
             ...
-    type: TrajectoryConfig.Type
     def __init__(self) -> None:
         ...
     @property
@@ -1343,6 +1597,14 @@ class TrajectoryConfig:
     def start_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def type(self) -> TrajectoryConfig.Type:
+        """
+        TrajectoryType: which shape, and so which fields apply
+        """
+    @type.setter
+    def type(self, arg0: TrajectoryConfig.Type) -> None:
+        ...
+    @property
     def waypoints(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
         """
         N x 3 array of [t, x, y] (waypoints)
@@ -1413,14 +1675,6 @@ class ControllerConfig:
     def latency_compensation(self, arg0: LatencyCompensation) -> None:
         ...
     @property
-    def nmpc(self) -> NmpcSettings:
-        """
-        horizon, weights and solver of nmpc (controller.nmpc)
-        """
-    @nmpc.setter
-    def nmpc(self, arg0: NmpcSettings) -> None:
-        ...
-    @property
     def nn_computed_torque(self) -> NnComputedTorqueLoop:
         """
         network, tuning law and K_w of nn-computed-torque
@@ -1437,20 +1691,20 @@ class ControllerConfig:
     def nn_learning_rate(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
     @property
+    def pose_filter(self) -> PoseFilterParams:
+        """
+        PoseFilterParams of any controller type
+        """
+    @pose_filter.setter
+    def pose_filter(self, arg0: PoseFilterParams) -> None:
+        ...
+    @property
     def pretrain(self) -> bool:
         """
         adaptive-nn: identify on the plant at construction when no weights
         """
     @pretrain.setter
     def pretrain(self, arg0: bool) -> None:
-        ...
-    @property
-    def pure_pursuit(self) -> PurePursuitParams:
-        """
-        the law of pure-pursuit (controller.pure_pursuit)
-        """
-    @pure_pursuit.setter
-    def pure_pursuit(self, arg0: PurePursuitParams) -> None:
         ...
     @property
     def type(self) -> str:
@@ -1467,7 +1721,9 @@ class ComputedTorqueLoop:
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def k4(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -1491,7 +1747,9 @@ class FierroLewisTuning:
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def f(self) -> float:
         """
@@ -1536,11 +1794,12 @@ class NnComputedTorqueLoop:
     """
     Network, tuning law and wheel gain of nn-computed-torque (controller.nn_computed_torque).
     """
-    tuning: FierroLewisTuning
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def accel_scale(self) -> float:
         """
@@ -1606,6 +1865,14 @@ class NnComputedTorqueLoop:
     def speed_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def tuning(self) -> FierroLewisTuning:
+        """
+        FierroLewisTuning: F, G, kappa and the projection bounds
+        """
+    @tuning.setter
+    def tuning(self, arg0: FierroLewisTuning) -> None:
+        ...
+    @property
     def turn_scale(self) -> float:
         """
         omega_s [rad/s]
@@ -1628,7 +1895,9 @@ class ExcitationParams:
     def __init__(self) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def duration(self) -> float:
         """
@@ -1671,7 +1940,9 @@ class ExcitationParams:
         ...
     @property
     def seed(self) -> int:
-        ...
+        """
+        of the random commands and the shuffle
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1691,13 +1962,32 @@ class ExcitationParams:
     @turn_amplitude.setter
     def turn_amplitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class LatencyPredictor(enum.Enum):
+    """
+    How latency compensation predicts the state.
+    """
+    commands: typing.ClassVar[LatencyPredictor]
+    model: typing.ClassVar[LatencyPredictor]
+    @classmethod
+    def __new__(cls, value):
+        ...
 class LatencyCompensation:
     """
-    Predict the measured pose forward over `delay` from the controller's own commands (controller.latency_compensation).
+    Predict the measured state forward over `delay` from the controller's own output history (controller.latency_compensation).
     """
-    def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, delay: typing.SupportsFloat | typing.SupportsIndex = 0.0, predictor: LatencyPredictor = ..., correction_time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.1, robot: RobotParams = ...) -> None:
         ...
     def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def correction_time_constant(self) -> float:
+        """
+        [s] low-pass of the model predictor's error correction
+        """
+    @correction_time_constant.setter
+    def correction_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def delay(self) -> float:
@@ -1706,6 +1996,40 @@ class LatencyCompensation:
         """
     @delay.setter
     def delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def predictor(self) -> LatencyPredictor:
+        """
+        LatencyPredictor.model or .commands
+        """
+    @predictor.setter
+    def predictor(self, arg0: LatencyPredictor) -> None:
+        ...
+    @property
+    def robot(self) -> RobotParams:
+        """
+        the nominal robot of the model predictor (make_controller fills it)
+        """
+    @robot.setter
+    def robot(self, arg0: RobotParams) -> None:
+        ...
+class PoseFilterParams:
+    """
+    Complementary filter of the measured pose (controller.pose_filter): dead-reckoned with the measured velocity, pulled to the fix with gain dt / (time_constant + dt).
+    """
+    def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def time_constant(self) -> float:
+        """
+        tau [s]; 0 = off
+        """
+    @time_constant.setter
+    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class Feedback(enum.Enum):
     """
@@ -1727,7 +2051,9 @@ class SensorParams:
         True when the controller sees the true state.
         """
     def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
+        """
+        Raise ValueError naming the key if a setting is out of range (the delay must be a whole number of control periods).
+        """
     @property
     def blackout(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -1786,7 +2112,9 @@ class SensorParams:
         ...
     @property
     def seed(self) -> int:
-        ...
+        """
+        of the noise and the dropouts
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
@@ -1817,13 +2145,56 @@ class SensorModel:
         """
         The dead-reckoned pose.
         """
+class MujocoConfig:
+    """
+    What only a physics engine has (the `mujoco:` section, backstep.mujoco).
+    """
+    def __init__(self) -> None:
+        ...
+    def engine_timestep(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The step the engine takes [s]: timestep, or the longest divisor of the control period <= 1 ms.
+        """
+    def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the key if a value is out of range.
+        """
+    @property
+    def floor_friction(self) -> float:
+        """
+        mu, sliding friction between the wheels and the floor
+        """
+    @floor_friction.setter
+    def floor_friction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def payload_mass(self) -> float:
+        """
+        [kg] a point mass fixed to the chassis; 0 = none
+        """
+    @payload_mass.setter
+    def payload_mass(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def payload_offset(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        [m] its position from A: [forward, left, up]
+        """
+    @payload_offset.setter
+    def payload_offset(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def timestep(self) -> float:
+        """
+        the engine's step [s], a divisor of the control period; 0: auto
+        """
+    @timestep.setter
+    def timestep(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ScenarioConfig:
     """
     A whole scenario, as a YAML file describes it. Fields are editable; build one with load_scenario(path), paper_scenario(name) or ScenarioConfig().
     """
-    controller: ControllerConfig
-    name: str
-    trajectory: TrajectoryConfig
     def __copy__(self) -> ScenarioConfig:
         ...
     def __deepcopy__(self, memo: dict) -> ScenarioConfig:
@@ -1833,7 +2204,9 @@ class ScenarioConfig:
     def __repr__(self) -> str:
         ...
     def copy(self) -> ScenarioConfig:
-        ...
+        """
+        An independent copy (to change without touching this one).
+        """
     def periods(self) -> int:
         """
         Control periods the run has (rows of its log).
@@ -1845,6 +2218,14 @@ class ScenarioConfig:
         """
     @control_period.setter
     def control_period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def controller(self) -> ControllerConfig:
+        """
+        which controller and its settings: a ControllerConfig
+        """
+    @controller.setter
+    def controller(self, arg0: ControllerConfig) -> None:
         ...
     @property
     def duration(self) -> float:
@@ -1869,6 +2250,22 @@ class ScenarioConfig:
         """
     @initial_velocity.setter
     def initial_velocity(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def mujoco(self) -> MujocoConfig:
+        """
+        the physics engine's settings (backstep.mujoco only)
+        """
+    @mujoco.setter
+    def mujoco(self, arg0: MujocoConfig) -> None:
+        ...
+    @property
+    def name(self) -> str:
+        """
+        the scenario's name (defaults to the file's stem)
+        """
+    @name.setter
+    def name(self, arg0: str) -> None:
         ...
     @property
     def plant(self) -> PlantParams:
@@ -1902,6 +2299,14 @@ class ScenarioConfig:
     @substeps.setter
     def substeps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+    @property
+    def trajectory(self) -> TrajectoryConfig:
+        """
+        the reference: a TrajectoryConfig
+        """
+    @trajectory.setter
+    def trajectory(self, arg0: TrajectoryConfig) -> None:
+        ...
 class KeyInfo:
     """
     One scenario key: path, type, unit, default, range, where it applies, meaning.
@@ -1910,28 +2315,44 @@ class KeyInfo:
         ...
     @property
     def applies_to(self) -> str:
-        ...
+        """
+        e.g. "trajectory.type: circular", empty if always
+        """
     @property
     def default_value(self) -> str:
-        ...
+        """
+        as YAML would write it, or a description
+        """
     @property
     def description(self) -> str:
-        ...
+        """
+        what the key sets
+        """
     @property
     def path(self) -> str:
-        ...
+        """
+        dotted path, e.g. "controller.gains.k_y"
+        """
     @property
     def range(self) -> str:
-        ...
+        """
+        e.g. "> 0", empty if any finite value
+        """
     @property
     def required(self) -> bool:
-        ...
+        """
+        whether a scenario must give it
+        """
     @property
     def type(self) -> str:
-        ...
+        """
+        e.g. "number", "list of 3 numbers", "linear|cubic"
+        """
     @property
     def unit(self) -> str:
-        ...
+        """
+        SI unit, empty if dimensionless
+        """
 class ScenarioRun:
     """
     A scenario built for one controller, in double: run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own buffer) and metrics.
@@ -1942,10 +2363,6 @@ class ScenarioRun:
         """
     def __repr__(self) -> str:
         ...
-    def drive(self, plan: typing.Any) -> int:
-        """
-        Run to the end (an external-command controller: nmpc) with plan(ref, measured_state) called at every period for the command: what the controller measured (sensors, delay, latency compensation applied), the reference sample now; it returns [v_c, omega_c], or None to hold the last one (Status.command_held). An exception in plan holds the command for the rest of the run and is raised at its end. Returns the number of faulted periods.
-        """
     def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
         """
         The metrics of what has run so far.
@@ -1954,10 +2371,6 @@ class ScenarioRun:
         """
         The metrics as the CLI's metrics.json text.
         """
-    def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> ReferenceSample:
-        """
-        The run's reference at time t [s] (its own trajectory).
-        """
     def reset(self) -> None:
         """
         Back to t = 0; the log is cleared in place (views taken earlier see the new run).
@@ -1965,10 +2378,6 @@ class ScenarioRun:
     def run(self) -> int:
         """
         Run to the end (GIL released). Returns the number of faulted control periods.
-        """
-    def set_command(self, command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], held: bool = False) -> None:
-        """
-        For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel loop; held marks it as the last command again (the planner failed: Status.command_held).
         """
     def step(self) -> Status:
         """
@@ -1985,13 +2394,19 @@ class ScenarioRun:
         """
     @property
     def controller(self) -> str:
-        ...
+        """
+        the controller type it runs
+        """
     @property
     def done(self) -> bool:
-        ...
+        """
+        True when every period has run
+        """
     @property
     def faults(self) -> int:
-        ...
+        """
+        periods whose controller step faulted so far
+        """
     @property
     def log(self) -> numpy.ndarray:
         """
@@ -1999,25 +2414,28 @@ class ScenarioRun:
         """
     @property
     def periods(self) -> int:
-        ...
+        """
+        the number of control periods of the whole run
+        """
     @property
     def rows(self) -> int:
-        ...
+        """
+        rows logged so far (periods run)
+        """
     @property
     def scalar(self) -> str:
-        ...
+        """
+        "double" or "float"
+        """
     @property
     def scenario(self) -> str:
-        ...
+        """
+        the scenario's name
+        """
     @property
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[5, 1]"]:
         """
         [x, y, theta, v, omega] now
-        """
-    @property
-    def time(self) -> float:
-        """
-        t of the next step [s] (rows x T, as the loop computes it)
         """
 class ScenarioRunFloat:
     """
@@ -2029,10 +2447,6 @@ class ScenarioRunFloat:
         """
     def __repr__(self) -> str:
         ...
-    def drive(self, plan: typing.Any) -> int:
-        """
-        Run to the end (an external-command controller: nmpc) with plan(ref, measured_state) called at every period for the command: what the controller measured (sensors, delay, latency compensation applied), the reference sample now; it returns [v_c, omega_c], or None to hold the last one (Status.command_held). An exception in plan holds the command for the rest of the run and is raised at its end. Returns the number of faulted periods.
-        """
     def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
         """
         The metrics of what has run so far.
@@ -2041,10 +2455,6 @@ class ScenarioRunFloat:
         """
         The metrics as the CLI's metrics.json text.
         """
-    def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> ReferenceSample:
-        """
-        The run's reference at time t [s] (its own trajectory).
-        """
     def reset(self) -> None:
         """
         Back to t = 0; the log is cleared in place (views taken earlier see the new run).
@@ -2052,10 +2462,6 @@ class ScenarioRunFloat:
     def run(self) -> int:
         """
         Run to the end (GIL released). Returns the number of faulted control periods.
-        """
-    def set_command(self, command: typing.Annotated[numpy.typing.ArrayLike, numpy.float32, "[2, 1]"], held: bool = False) -> None:
-        """
-        For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel loop; held marks it as the last command again (the planner failed: Status.command_held).
         """
     def step(self) -> Status:
         """
@@ -2072,13 +2478,19 @@ class ScenarioRunFloat:
         """
     @property
     def controller(self) -> str:
-        ...
+        """
+        the controller type it runs
+        """
     @property
     def done(self) -> bool:
-        ...
+        """
+        True when every period has run
+        """
     @property
     def faults(self) -> int:
-        ...
+        """
+        periods whose controller step faulted so far
+        """
     @property
     def log(self) -> numpy.ndarray:
         """
@@ -2086,325 +2498,177 @@ class ScenarioRunFloat:
         """
     @property
     def periods(self) -> int:
-        ...
+        """
+        the number of control periods of the whole run
+        """
     @property
     def rows(self) -> int:
-        ...
+        """
+        rows logged so far (periods run)
+        """
     @property
     def scalar(self) -> str:
-        ...
+        """
+        "double" or "float"
+        """
     @property
     def scenario(self) -> str:
-        ...
+        """
+        the scenario's name
+        """
     @property
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float32], "[5, 1]"]:
         """
         [x, y, theta, v, omega] now
         """
-    @property
-    def time(self) -> float:
-        """
-        t of the next step [s] (rows x T, as the loop computes it)
-        """
-class PurePursuitParams:
+class RecordedRun:
     """
-    The law of pure-pursuit (controller.pure_pursuit): lookahead, regulation, approach, rotate-to-heading, timing term, path window.
+    The log of a closed loop run outside the core (e.g. against a physics engine), with the same attributes as ScenarioRun: its metrics, metrics_json and write_log_csv are the core's. Optional extra columns follow the core's in log.csv.
     """
-    rotate_to_heading: bool
-    def __init__(self) -> None:
+    def __init__(self, config: ScenarioConfig, controller: str, log: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], faults: typing.SupportsInt | typing.SupportsIndex = 0, extra_columns: collections.abc.Sequence[str] = [], extra_units: collections.abc.Sequence[str] = [], extra: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, engine: str = '') -> None:
+        """
+        Copy a (rows x log_columns) log in the columns of log_column_names (and a (rows x k) array of extra columns). Raises ValueError for a shape that does not fit.
+        """
+    def __repr__(self) -> str:
         ...
-    def validate(self) -> None:
-        ...
+    def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
+        """
+        The metrics of the log (the core's).
+        """
+    def metrics_json(self, indent: typing.SupportsInt | typing.SupportsIndex = -1) -> str:
+        """
+        The metrics as the CLI's metrics.json text.
+        """
+    def write_log_csv(self, path: os.PathLike | str | bytes) -> None:
+        """
+        The log as the CLI's log.csv, the extra columns after the core's.
+        """
     @property
-    def along_track_gain(self) -> float:
+    def config(self) -> ScenarioConfig:
         """
-        k_s [1/s] (0 = a pure path follower)
+        A copy of the scenario it ran.
         """
-    @along_track_gain.setter
-    def along_track_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def approach_distance(self) -> float:
+    def controller(self) -> str:
         """
-        d_app [m] (0 = no approach slow-down)
+        The controller's name.
         """
-    @approach_distance.setter
-    def approach_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def approach_min_speed(self) -> float:
+    def done(self) -> bool:
         """
-        [m/s]
+        True once every period of the scenario is logged.
         """
-    @approach_min_speed.setter
-    def approach_min_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def goal_tolerance(self) -> float:
+    def engine(self) -> str:
         """
-        [m]: stop this close to the end
+        what the loop ran against (e.g. 'mujoco 4.0.1')
         """
-    @goal_tolerance.setter
-    def goal_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def lookahead_time(self) -> float:
+    def extra_columns(self) -> list[str]:
         """
-        t_L [s]: L = |v| t_L, clamped
+        Names of the columns after the core's.
         """
-    @lookahead_time.setter
-    def lookahead_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def max_lookahead_distance(self) -> float:
+    def extra_log(self) -> numpy.ndarray:
         """
-        L_max [m]
+        The extra columns: a read-only (rows x len(extra_columns)) array.
         """
-    @max_lookahead_distance.setter
-    def max_lookahead_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def min_lookahead_distance(self) -> float:
+    def extra_units(self) -> list[str]:
         """
-        L_min [m]
+        Units of those columns.
         """
-    @min_lookahead_distance.setter
-    def min_lookahead_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def path_horizon(self) -> float:
+    def faults(self) -> int:
         """
-        [s] of the reference sampled ahead
+        Controller periods that faulted.
         """
-    @path_horizon.setter
-    def path_horizon(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def path_samples(self) -> int:
+    def log(self) -> numpy.ndarray:
         """
-        grid points of the path window
+        The log: a read-only (rows x log_columns) array, columns log_column_names.
         """
-    @path_samples.setter
-    def path_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
     @property
-    def regulation_min_radius(self) -> float:
+    def periods(self) -> int:
         """
-        R_min [m] (0 = no curvature regulation)
+        Control periods the scenario lasts.
         """
-    @regulation_min_radius.setter
-    def regulation_min_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def regulation_min_speed(self) -> float:
+    def rows(self) -> int:
         """
-        [m/s]
+        Rows logged so far.
         """
-    @regulation_min_speed.setter
-    def regulation_min_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def rotate_min_angle(self) -> float:
+    def scalar(self) -> str:
         """
-        [rad]
+        Always 'double'.
         """
-    @rotate_min_angle.setter
-    def rotate_min_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
     @property
-    def rotate_speed(self) -> float:
+    def scenario(self) -> str:
         """
-        [rad/s]
+        The scenario's name.
         """
-    @rotate_speed.setter
-    def rotate_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class PursuitState:
+class BatchRuns:
     """
-    What the last step of pure-pursuit decided.
+    The runs of one run_batch call (backstep.simulate_batch wraps it in a BatchResult).
     """
-    @property
-    def carrot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        """
-        the lookahead point in the robot frame [m]
-        """
-    @property
-    def closest(self) -> int:
-        """
-        index of the closest path point (0: the reference now)
-        """
-    @property
-    def curvature(self) -> float:
-        """
-        kappa [1/m]
-        """
-    @property
-    def direction(self) -> float:
-        """
-        +1 forwards, -1 backwards
-        """
-    @property
-    def lookahead(self) -> float:
-        """
-        L [m]
-        """
-    @property
-    def path_ends(self) -> bool:
+    def __len__(self) -> int:
         ...
-    @property
-    def rotating(self) -> bool:
-        ...
-    @property
-    def speed(self) -> float:
+    def log(self, run: typing.SupportsInt | typing.SupportsIndex) -> numpy.ndarray:
         """
-        |v_c| before the limits [m/s]
+        Run `run`'s log: a read-only (rows x len(log_column_names())) view of its buffer (0 rows unless logs=True).
         """
-    @property
-    def stopped(self) -> bool:
-        ...
-class PurePursuitController(Controller):
-    """
-    Regulated Pure Pursuit into the back-stepping baseline's limits and wheel loop ("pure-pursuit"). Build one with make_controller(scenario, 'pure-pursuit').
-    """
-    @property
-    def clock(self) -> float:
+    def metric_columns(self) -> dict:
         """
-        the sum of its valid steps' dt [s]
+        Every metric as one array (keys as simulate()'s metrics; integers for samples), plus 'faults'.
         """
     @property
-    def params(self) -> PurePursuitParams:
-        ...
-    @property
-    def pursuit_state(self) -> PursuitState:
-        ...
-class NmpcSettings:
-    """
-    Horizon, weights and solver of the Python NMPC (controller.nmpc).
-    """
-    warm_start: bool
-    def __init__(self) -> None:
-        ...
-    def periods_per_solve(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> int:
+    def batched(self) -> numpy.typing.NDArray[numpy.bool]:
         """
-        Control periods per solve; 0 when step is not a whole number of them.
-        """
-    def validate(self) -> None:
-        ...
-    @property
-    def acceleration_weight(self) -> float:
-        """
-        r_a [s^3/m^2]
-        """
-    @acceleration_weight.setter
-    def acceleration_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def angular_acceleration_weight(self) -> float:
-        """
-        r_alpha [s^3/rad^2]
-        """
-    @angular_acceleration_weight.setter
-    def angular_acceleration_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def heading_weight(self) -> float:
-        """
-        q_theta [1/s]
-        """
-    @heading_weight.setter
-    def heading_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def horizon(self) -> int:
-        """
-        N steps
-        """
-    @horizon.setter
-    def horizon(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_iterations(self) -> int:
-        """
-        IPOPT max_iter
-        """
-    @max_iterations.setter
-    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def position_weight(self) -> float:
-        """
-        q_p [1/(m^2 s)]
-        """
-    @position_weight.setter
-    def position_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def speed_weight(self) -> float:
-        """
-        r_v [s/m^2]
-        """
-    @speed_weight.setter
-    def speed_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def step(self) -> float:
-        """
-        h [s]: model step and re-solve interval
-        """
-    @step.setter
-    def step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def terminal_weight(self) -> float:
-        """
-        w_N [s]
-        """
-    @terminal_weight.setter
-    def terminal_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def tolerance(self) -> float:
-        """
-        IPOPT tol
-        """
-    @tolerance.setter
-    def tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def turn_rate_weight(self) -> float:
-        """
-        r_omega [s/rad^2]
-        """
-    @turn_rate_weight.setter
-    def turn_rate_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ExternalCommandController(Controller):
-    """
-    The limits and wheel loop of a controller whose kinematic law runs outside the step ("nmpc"): set_command(), then step().
-    """
-    def __init__(self, loop: BacksteppingParams = ..., name: str = 'nmpc') -> None:
-        ...
-    def set_command(self, command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], held: bool = False) -> None:
-        """
-        [v_c, omega_c] for the following steps; held: the planner failed and this is the last one again.
+        Per run: True when the SIMD kernel ran it, False when the scalar core did.
         """
     @property
-    def command(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
+    def controllers(self) -> list[str]:
+        """
+        Per run: the controller's name.
+        """
     @property
-    def held(self) -> bool:
-        ...
+    def kernel(self) -> str:
+        """
+        The kernel's instruction set: sse2, avx2 or avx512.
+        """
+    @property
+    def scenarios(self) -> list[str]:
+        """
+        Per run: the scenario's name.
+        """
 def backstepping_params(scenario: ScenarioConfig) -> BacksteppingParams:
     """
     The back-stepping parameters of a scenario's controller.
     """
+def batch_clear_pretraining_cache() -> None:
+    """
+    Forget the pre-trained direct models simulate_batch keeps between calls.
+    """
+def batch_kernel(isa: str = '') -> str:
+    """
+    The batch kernel's instruction set for `isa` ('' = the best this CPU has, or $BACKSTEP_BATCH_ISA).
+    """
+def batch_kernel_lanes(isa: str = '') -> int:
+    """
+    Runs the batch kernel advances together.
+    """
+def batch_pretraining_count() -> int:
+    """
+    Identification runs (adaptive-nn pre-trainings) done by simulate_batch in this process.
+    """
+def batch_scalar_reason(config: ScenarioConfig, controller: str = '') -> typing.Any:
+    """
+    Why simulate_batch runs this scenario with the scalar core, or None when the kernel runs it.
+    """
 def body_to_wheel(geometry: WheelGeometry, body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
     Inverse kinematics: body velocity [v, omega] -> wheel speeds [phi_dot_R, phi_dot_L] (rad/s).
-    """
-def circle_segment_exit(centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], inside: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], outside: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-    """
-    Where the circle about centre leaves the segment inside -> outside.
     """
 def command_gain_sensitivity(error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], v_r: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 3]"]:
     """
@@ -2418,16 +2682,10 @@ def cost_gradient(error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64,
     """
     dJ/dalpha.
     """
-def curvature_regulated_speed(speed: typing.SupportsFloat | typing.SupportsIndex, curvature: typing.SupportsFloat | typing.SupportsIndex, min_radius: typing.SupportsFloat | typing.SupportsIndex) -> float:
-    """
-    speed * R / R_min on arcs tighter than R_min.
-    """
-def external_command_types() -> list[str]:
-    """
-    Controllers whose command a driver sets each period (nmpc: backstep.simulate runs it).
-    """
 def format_key_table(markdown: bool = False) -> str:
-    ...
+    """
+    The key table as aligned text, or as Markdown (config/README.md's table).
+    """
 def integrate_arc(pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     Exact-arc odometry: the pose [x, y, theta] after moving with constant [v, omega] for dt seconds.
@@ -2464,17 +2722,13 @@ def load_robot(path: os.PathLike | str | bytes) -> RobotParams:
     """
     A robot file (a top-level robot: map). Raises ConfigError.
     """
-def load_scenario(path: os.PathLike | str | bytes, overrides: collections.abc.Sequence[str] = []) -> ScenarioConfig:
+def load_scenario(path: os.PathLike | str | bytes, overrides: collections.abc.Sequence[str] = [], overrides_name: str = 'overrides') -> ScenarioConfig:
     """
-    Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set). Raises ConfigError.
+    Load and validate a scenario YAML file; overrides are KEY=VALUE strings (the CLI's --set), and an error in one names overrides_name as its file. Raises ConfigError.
     """
-def load_scenario_string(yaml: str, name_for_errors: str = '<string>', overrides: collections.abc.Sequence[str] = [], base_dir: str = '') -> ScenarioConfig:
+def load_scenario_string(yaml: str, name_for_errors: str = '<string>', overrides: collections.abc.Sequence[str] = [], base_dir: str = '', overrides_name: str = 'overrides') -> ScenarioConfig:
     """
     The same from YAML text; name_for_errors is the file name messages show (its stem the default name).
-    """
-def lookahead_distance(speed: typing.SupportsFloat | typing.SupportsIndex, params: PurePursuitParams) -> float:
-    """
-    L = clamp(|v| t_L, L_min, L_max).
     """
 def make_controller(scenario: ScenarioConfig, type: str = '') -> Controller:
     """
@@ -2494,10 +2748,12 @@ def newton_euler_solve(robot: RobotParams, body_velocity: typing.Annotated[numpy
     """
 def paper_scenario(name: str) -> ScenarioConfig:
     """
-    One of the paper's four scenarios with MATH.md's defaults (linear, sinusoidal, rectangular, circular).
+    One of the paper's four scenarios with the library's defaults (linear, sinusoidal, rectangular, circular).
     """
 def paper_scenario_names() -> list[str]:
-    ...
+    """
+    The paper's four scenarios: linear, sinusoidal, rectangular, circular.
+    """
 def plant_params(scenario: ScenarioConfig) -> PlantParams:
     """
     The simulated robot of a scenario.
@@ -2510,9 +2766,9 @@ def pose_rate(pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3,
     """
     World-frame pose rate q_dot = S(theta) [v, omega].
     """
-def pure_pursuit_curvature(carrot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> float:
+def run_batch(configs: collections.abc.Sequence[ScenarioConfig], controller: str = '', logs: bool = False, isa: str = '') -> BatchRuns:
     """
-    kappa = 2 y / (x^2 + y^2) of the carrot in the robot frame (0 closer than 1 mm).
+    Run every ScenarioConfig (GIL released): the SIMD kernel where it can, the scalar core elsewhere. Raises ValueError for an unknown controller or an invalid parameter.
     """
 def saturate_torque(torque: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], limit: typing.SupportsFloat | typing.SupportsIndex, keep_ratio: bool = True) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"], bool]:
     """
