@@ -23,10 +23,12 @@ template <class Scalar>
 class CommandSource {
  public:
   virtual ~CommandSource() = default;
+  /// The command for this step into `command`; false holds the last one.
   virtual bool plan(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
                     Vec2<Scalar>& command) noexcept = 0;
 };
 
+/// The wheel loop of a command planned outside the core ("nmpc"): limits, PD loop, e_p reported.
 template <class Scalar>
 class ExternalCommandController final : public Controller<Scalar> {
  public:
@@ -47,6 +49,7 @@ class ExternalCommandController final : public Controller<Scalar> {
   /// (nullptr: back to set_command). Not owned; it must outlive its use.
   void set_source(CommandSource<Scalar>* source) noexcept { source_ = source; }
 
+  /// One control period: ask the source (if set), then the limits and the wheel loop; command_held when the planner failed.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     if (!valid_dt(dt)) return fault_output(out, Status::fault_invalid_dt);
@@ -68,10 +71,14 @@ class ExternalCommandController final : public Controller<Scalar> {
     command_ = measured.template tail<2>();
     held_ = false;
   }
+  /// The name it was built with ("nmpc").
   const char* name() const noexcept override { return name_; }
 
+  /// The command [v_c, ω_c] the steps apply (before the limits).
   const Vec2<Scalar>& command() const noexcept { return command_; }
+  /// Whether the last step held the previous command.
   bool held() const noexcept { return held_; }
+  /// The limits and wheel loop the command goes through.
   const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
 
  private:

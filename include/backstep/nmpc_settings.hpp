@@ -20,6 +20,7 @@
 
 namespace backstep {
 
+/// The NMPC's horizon, weights and solver settings (config: controller.nmpc.*), solved in Python.
 struct NmpcSettings {
   int horizon = 20;       ///< N steps
   double step = 0.05;     ///< h [s]: model step and re-solve interval
@@ -34,6 +35,7 @@ struct NmpcSettings {
   double tolerance = 1e-6;   ///< IPOPT tol
   bool warm_start = true;    ///< start each solve from the last solution, shifted (primal and multipliers)
 
+  /// The first invalid setting, naming its key (ok() when all are valid).
   ParamError validate() const noexcept {
     ParamError e;
     if (horizon < 1 || horizon > 500) return {"controller.nmpc.horizon", double(horizon), "an integer in [1, 500]"};

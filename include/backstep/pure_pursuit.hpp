@@ -100,6 +100,7 @@ struct PurePursuitParams {
   Scalar path_horizon = Scalar(4);
   int path_samples = 64;            ///< M grid points in the horizon (Δτ = horizon / M), at most kMaxPathSamples
 
+  /// The first invalid setting, naming its key (ok() when all are valid).
   ParamError validate() const noexcept {
     ParamError e;
     if (!(e = check_nonnegative("controller.pure_pursuit.lookahead_time", lookahead_time)).ok()) return e;
@@ -122,6 +123,7 @@ struct PurePursuitParams {
     return {};
   }
 
+  /// The same settings in another scalar.
   template <class To>
   PurePursuitParams<To> cast() const {
     return {To(lookahead_time),     To(min_lookahead_distance), To(max_lookahead_distance),
@@ -198,13 +200,16 @@ Scalar approach_speed(Scalar speed, Scalar remaining_length, Scalar distance_to_
 template <class Scalar>
 class PathWindow {
  public:
+  /// One grid point of the path: where the reference is then and how fast it goes.
   struct Point {
     Scalar x, y, v;  ///< position [m] and signed speed v_r [m/s]
   };
 
+  /// A window of `samples` grid points over the next `horizon` seconds of the reference.
   PathWindow(Scalar horizon, int samples) noexcept
       : m_(samples), spacing_(horizon / Scalar(samples)) {}
 
+  /// Forget the window: the next update samples every point again.
   void invalidate() noexcept { have_ = false; }
 
   /// Hold the grid points i0 + 1 … i0 + M, i0 = ⌊t / Δτ⌋. False (nothing
@@ -237,7 +242,9 @@ class PathWindow {
     return points_[std::size_t(slot)];
   }
 
+  /// Grid points in the window.
   int size() const noexcept { return m_; }
+  /// Time between two grid points [s].
   Scalar spacing() const noexcept { return spacing_; }
 
  private:
@@ -299,6 +306,7 @@ class PurePursuitController final : public Controller<Scalar> {
     reset(PlantState<Scalar>::Zero());
   }
 
+  /// One control period: the carrot, the arc and the regulated speed, then the limits and the wheel loop.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
     if (!valid_dt(dt)) return fault_output(out, Status::fault_invalid_dt);
@@ -318,6 +326,7 @@ class PurePursuitController final : public Controller<Scalar> {
     return s;
   }
 
+  /// Back to the start: the clock at 0, the window sampled again, the wheel loop from `measured`.
   void reset(const PlantState<Scalar>& measured) noexcept override {
     core_.reset(measured);
     clock_ = Scalar(0);
@@ -325,11 +334,16 @@ class PurePursuitController final : public Controller<Scalar> {
     state_ = {};
     window_.update(*path_, clock_);  // sampled here, so the first step costs no more than the others
   }
+  /// "pure-pursuit".
   const char* name() const noexcept override { return "pure-pursuit"; }
 
+  /// The law's settings.
   const PurePursuitParams<Scalar>& params() const noexcept { return p_; }
+  /// What the last step computed (lookahead, carrot, curvature, speed, mode).
   const PursuitState<Scalar>& pursuit_state() const noexcept { return state_; }
+  /// The limits and wheel loop the command goes through.
   const BacksteppingCore<Scalar>& core() const noexcept { return core_; }
+  /// The path ahead the last step saw.
   const PathWindow<Scalar>& window() const noexcept { return window_; }
   /// The controller's time: the sum of its valid steps' dt since reset [s].
   Scalar clock() const noexcept { return clock_; }
