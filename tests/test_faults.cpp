@@ -138,6 +138,8 @@ Eigen::Matrix<S, Eigen::Dynamic, 1> adapted_state(const Controller<S>& c) {
     push(a->net().V());
     push(a->net().W());
   }
+  // Pure pursuit's clock: where on the reference it believes it is (a fault must not advance it).
+  if (auto* a = dynamic_cast<const PurePursuitController<S>*>(&c)) push(Eigen::Matrix<S, 1, 1>(a->clock()));
   Eigen::Matrix<S, Eigen::Dynamic, 1> r(Eigen::Index(v.size()));
   for (std::size_t i = 0; i < v.size(); ++i) r[Eigen::Index(i)] = v[i];
   return r;

@@ -70,7 +70,8 @@ struct BacksteppingParams {
 
 /// The shared inner part of every back-stepping controller: given gains,
 /// run Kanayama's law, turn [v_c, ω_c] into wheel speeds and close the PD
-/// loop on them. Real-time safe.
+/// loop on them. The peers that bring their own kinematic law (pure
+/// pursuit, the NMPC) feed it through step_from_command. Real-time safe.
 template <class Scalar>
 class BacksteppingCore {
  public:
@@ -100,25 +101,26 @@ class BacksteppingCore {
     if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
     if (!all_finite(velocity)) return fail(out, Status::fault_invalid_input);
     const Vec2<Scalar> last_command = kinematic_.last_command();
-    if (physical_.enabled()) {
-      const Vec2<Scalar> a = physical_.acceleration_range(velocity[1]);
-      kinematic_.set_acceleration_range(a[0], a[1]);
-    }
+    physical_range(velocity);
     Status s = kinematic_.step_from_error(ref, error, gains, dt, kin_);
     if (is_fault(s)) return fail(out, s);
-    const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
-    const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);
-    const Status sp = pd_.step(wheel_cmd, wheel_meas, dt, pd_out_);
-    if (is_fault(sp)) {
-      kinematic_.reset(last_command);  // a faulted step leaves no trace in the rate limiter
-      return fail(out, sp);
-    }
-    out.torque = physical_.clip(pd_out_.torque, s);
-    out.command = kin_.command;
-    out.error = kin_.error;
-    out.gains = gains.vector();
-    out.velocity_error = kin_.command - velocity;
-    return s | sp;
+    return wheel_loop(s, last_command, velocity, gains.vector(), dt, out);
+  }
+
+  /// Another kinematic law's unlimited [v_c, ω_c] (pure pursuit's, an MPC's)
+  /// through the same limits and wheel loop. `error` (e_p) and `gains` are
+  /// only reported in `out`. Real-time safe; a fault changes no state.
+  Status step_from_command(const Vec2<Scalar>& unlimited, const Vec3<Scalar>& error,
+                           const PlantState<Scalar>& measured, const Vec3<Scalar>& gains, Scalar dt,
+                           ControlOutput<Scalar>& out) noexcept {
+    const Vec2<Scalar> velocity = measured.template tail<2>();
+    if (!valid_dt(dt)) return fail(out, Status::fault_invalid_dt);
+    if (!all_finite(velocity) || !all_finite(error)) return fail(out, Status::fault_invalid_input);
+    const Vec2<Scalar> last_command = kinematic_.last_command();
+    physical_range(velocity);
+    const Status s = kinematic_.limit(unlimited, error, dt, kin_);
+    if (is_fault(s)) return fail(out, s);
+    return wheel_loop(s, last_command, velocity, gains, dt, out);
   }
 
   /// The parameters it was built with.
@@ -130,6 +132,32 @@ class BacksteppingCore {
 
  private:
   static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }
+
+  // The traction and tipping limits of the moment on v̇_c (when enabled).
+  void physical_range(const Vec2<Scalar>& velocity) noexcept {
+    if (physical_.enabled()) {
+      const Vec2<Scalar> a = physical_.acceleration_range(velocity[1]);
+      kinematic_.set_acceleration_range(a[0], a[1]);
+    }
+  }
+
+  // The limited command kin_ into wheel speeds and the PD loop.
+  Status wheel_loop(Status s, const Vec2<Scalar>& last_command, const Vec2<Scalar>& velocity,
+                    const Vec3<Scalar>& gains, Scalar dt, ControlOutput<Scalar>& out) noexcept {
+    const Vec2<Scalar> wheel_cmd = body_to_wheel(p_.geometry, kin_.command);
+    const Vec2<Scalar> wheel_meas = body_to_wheel(p_.geometry, velocity);
+    const Status sp = pd_.step(wheel_cmd, wheel_meas, dt, pd_out_);
+    if (is_fault(sp)) {
+      kinematic_.reset(last_command);  // a faulted step leaves no trace in the rate limiter
+      return fail(out, sp);
+    }
+    out.torque = physical_.clip(pd_out_.torque, s);
+    out.command = kin_.command;
+    out.error = kin_.error;
+    out.gains = gains;
+    out.velocity_error = kin_.command - velocity;
+    return s | sp;
+  }
 
   BacksteppingParams<Scalar> p_;
   KanayamaController<Scalar> kinematic_;
