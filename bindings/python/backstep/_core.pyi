@@ -345,7 +345,9 @@ class ActuatorParams:
     def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0, stall_torque: typing.SupportsFloat | typing.SupportsIndex = ..., no_load_speed: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         ...
     def active(self) -> bool:
-        ...
+        """
+        True when the lag or the torque-speed limit is on.
+        """
     def limit(self, torque: typing.SupportsFloat | typing.SupportsIndex, wheel_speed: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
         The torque a motor turning at wheel_speed delivers when asked for torque [N m].
@@ -382,13 +384,20 @@ class PlantParams:
     """
     Everything that defines the simulated robot.
     """
-    actuator: ActuatorParams
     def __init__(self, robot: RobotParams = ..., friction: WheelFriction = ..., disturbance: TorqueDisturbance = ..., actuator: ActuatorParams = ...) -> None:
         ...
     def validate(self) -> None:
         """
         Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
         """
+    @property
+    def actuator(self) -> ActuatorParams:
+        """
+        the motors: ActuatorParams
+        """
+    @actuator.setter
+    def actuator(self, arg0: ActuatorParams) -> None:
+        ...
     @property
     def disturbance(self) -> TorqueDisturbance:
         """
@@ -943,13 +952,20 @@ class PhysicalLimits:
     """
     controller.limits.physical: clip the summed torque and dv_c/dt to the traction and tipping limits of `robot` (its com_height, caster_offset, friction_coefficient).
     """
-    enabled: bool
     def __init__(self, enabled: bool = False, robot: RobotParams = ...) -> None:
         ...
     def validate(self) -> None:
         """
         Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
         """
+    @property
+    def enabled(self) -> bool:
+        """
+        whether the limits apply (off by default)
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
+        ...
     @property
     def robot(self) -> RobotParams:
         """
@@ -966,10 +982,14 @@ class TorqueSumRange:
         ...
     @property
     def hi(self) -> float:
-        ...
+        """
+        the highest tau_R + tau_L [N m]
+        """
     @property
     def lo(self) -> float:
-        ...
+        """
+        the lowest tau_R + tau_L [N m]
+        """
 class TractionLimits:
     """
     The summed wheel torque that keeps the caster and the wheels on the floor and the wheels from slipping (traction_limits.hpp). Raises ValueError for a robot that cannot stand on its supports.
@@ -1970,7 +1990,9 @@ class PoseFilterParams:
     def __init__(self, time_constant: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
     def validate(self) -> None:
-        ...
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
     @property
     def time_constant(self) -> float:
         """
@@ -1999,7 +2021,9 @@ class SensorParams:
         True when the controller sees the true state.
         """
     def validate(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
+        """
+        Raise ValueError naming the key if a setting is out of range (the delay must be a whole number of control periods).
+        """
     @property
     def blackout(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -2058,7 +2082,9 @@ class SensorParams:
         ...
     @property
     def seed(self) -> int:
-        ...
+        """
+        of the noise and the dropouts
+        """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
