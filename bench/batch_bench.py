@@ -143,8 +143,8 @@ def main():
                           for r in reference["fixed"]])
 
     def final_pose_diff(out):
-        # the logs hold the state at the last period's start; compare IAE and the pose one period earlier is not
-        # possible, so compare the position IAE (all periods) only, and the final pose loosely
+        # The Numba and JAX loops integrate the full 5-state RK4 (the core integrates η first and rotates the
+        # stage headings), so they agree with simulate() to round-off: compare their position IAE.
         return float(np.max(np.abs(out[:loop_n, 3] - ref_fixed[:, 3])))
 
     sys.path.insert(0, HERE)
