@@ -102,7 +102,7 @@ def main():
         per = (time.perf_counter() - t0) / (loop_n * periods) * 1e9
         if controller == "adaptive-nn":  # simulate() pre-trains in every call: take that out
             t1 = time.perf_counter()
-            backstep.simulate(configs[0], controller, {"duration": base.control_period})
+            backstep.simulate(a.scenario, controller, {"initial_pose": poses[0], "duration": base.control_period})
             per -= (time.perf_counter() - t1) / periods * 1e9
         ns[f"simulate loop {controller}"] = per
         print(f"  backstep.simulate loop, {controller:<14} {per:8.1f} ns per robot-period ({loop_n} robots)")
