@@ -3,8 +3,6 @@
 #   make bench-batch   ns per robot-period on one core, side by side: simulate_batch (every
 #                      kernel this CPU has), simulate() in a Python loop, a Numba loop and a
 #                      JAX vmap + jit loop (bench/batch_bench.py) -> out/bench/batch.json
-#   make bench-batch-instr  callgrind instructions per robot-period of simulate_batch, SSE2 and
-#                      AVX2 kernels (bench/batch_instr.py) -> out/bench/batch-instr.json
 #   make bench-sweep   includes bench-batch (the sweep engine's figures are in mk/sweep.mk)
 #
 # BENCH_BATCH_RUNS robots (default 512), BENCH_BATCH_ARGS more flags (--skip-jax, ...).
@@ -16,7 +14,7 @@ BENCH_BATCH_ARGS ?=
 VENV ?= .venv
 BENCH_BATCH_STAMP := $(VENV)/.backstep-bench-batch-deps
 
-.PHONY: bench-batch bench-batch-instr bench-sweep
+.PHONY: bench-batch bench-sweep
 
 $(BENCH_BATCH_STAMP): | $(VENV)/bin/python
 	$(PIP) install -q numba "jax[cpu]"
@@ -25,11 +23,6 @@ $(BENCH_BATCH_STAMP): | $(VENV)/bin/python
 bench-batch: python $(BENCH_BATCH_STAMP)
 	@mkdir -p $(BENCH_OUT)
 	$(PY) bench/batch_bench.py --runs $(BENCH_BATCH_RUNS) --out $(BENCH_OUT)/batch.json $(BENCH_BATCH_ARGS)
-
-bench-batch-instr: python
-	@./tools/install-deps.sh valgrind
-	@mkdir -p $(BENCH_OUT)
-	$(PY) bench/batch_instr.py --out $(BENCH_OUT)/batch-instr.json
 
 # The issue's `make bench-sweep` shows the batched simulator's figures too.
 bench-sweep: bench-batch
