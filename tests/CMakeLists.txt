@@ -20,7 +20,7 @@ include(GoogleTest)
 set(BACKSTEP_TEST_GROUPS
   "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims test_traction_limits test_latency_compensation test_noise_robustness"
   "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner"
-  "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_rk4 test_wheel_pd test_vector_exp test_sin_cos test_random test_sensors test_actuator"
+  "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_rk4 test_wheel_pd test_vector_exp test_sin_cos test_random test_sensors test_actuator test_step_normalisation"
 )
 
 file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -67,5 +67,26 @@ add_test(NAME install_consumer
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
     -DGENERATOR=${CMAKE_GENERATOR}
+    -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
+
+# examples/embed: the smallest robot loop, against the installed package and
+# the installed circular scenario (find_package, backstep::core + ::config).
+if(TARGET backstep_config)
+  add_test(NAME example_embed
+    COMMAND ${CMAKE_COMMAND}
+      -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example_embed
+      -DGENERATOR=${CMAKE_GENERATOR}
+      -DPROJECT_DIR=${PROJECT_SOURCE_DIR}/examples/embed -DEXECUTABLE=embed
+      "-DRUN_ARGS=<prefix>/${CMAKE_INSTALL_DATADIR}/backstep/config/scenarios/circular.yaml"
+      -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+  set_tests_properties(example_embed PROPERTIES LABELS "install;example" TIMEOUT 600)
+endif()
+
+# Every public name of the C++ API has a doc comment (Doxygen, warnings as errors).
+add_test(NAME doc_comments_cpp
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_comments.sh ${CMAKE_CURRENT_BINARY_DIR}/doc_comments)
+set_tests_properties(doc_comments_cpp PROPERTIES LABELS docs TIMEOUT 120)

@@ -23,13 +23,17 @@
 
 namespace backstep {
 
+/// The pose filter's time constant (the `controller.pose_filter` section).
 template <class Scalar>
 struct PoseFilterParams {
   Scalar time_constant = Scalar(0);  ///< τ [s]; 0 = off
 
+  /// An error unless the time constant is finite and >= 0.
   ParamError validate() const noexcept { return check_nonnegative("controller.pose_filter.time_constant", time_constant); }
 };
 
+/// Any Controller fed the complementary-filtered pose of the file comment
+/// (docs/theory.md 11.4); forwards reset() and name().
 template <class Scalar>
 class PoseFilteredController final : public Controller<Scalar> {
  public:
@@ -71,7 +75,9 @@ class PoseFilteredController final : public Controller<Scalar> {
   }
   const char* name() const noexcept override { return inner_->name(); }
 
+  /// The wrapped controller.
   const Controller<Scalar>& inner() const noexcept { return *inner_; }
+  /// The wrapped controller, writable.
   Controller<Scalar>& inner() noexcept { return *inner_; }
   /// The filtered pose [x, y, θ].
   const Vec3<Scalar>& estimate() const noexcept { return estimate_; }

@@ -10,6 +10,8 @@ ScenarioConfig, load_scenario, Status, ...), plus:
 - :mod:`backstep.figures` -- the paper's figures (x-y path, states, errors, ...)
 - :mod:`backstep.compare` -- every scenario x controller x gain set, report.md
   (``python -m backstep compare config/paper.yaml --out out/paper``)
+- :mod:`backstep.sweep` -- robustness sweeps on Dask, a Parquet dataset, report.md
+  (``python -m backstep sweep config/sweeps/robustness.yaml --out out/sweep``)
 
 Quick start::
 
@@ -30,7 +32,7 @@ __all__ = sorted({name for name in dir(_core) if not name.startswith("_")} |
                  {"BatchResult", "Log", "SimulationResult", "load_scenario", "scenario_config", "simulate",
                   "simulate_batch"})
 
-_SUBMODULES = ("figures", "compare", "report", "cli", "imperfections", "generalisation")
+_SUBMODULES = ("figures", "compare", "report", "cli", "imperfections", "generalisation", "sweep")
 
 
 def __getattr__(name: str):
