@@ -212,6 +212,8 @@ const char* unsupported(const ScenarioConfig& s, const std::string& type) {
   const GainTunerParams<double> t = tuner_params<double>(s);
   if ((t.dead_zone.array() > 0).any() || t.limited_command != LimitedCommandSensitivity::zero)
     return "the tuner's dead zone and secant sensitivity run in the scalar core";
+  if (t.normalisation != StepNormalisation::none)
+    return "the tuner's step normalisation (controller.adaptive.normalisation) runs in the scalar core";
   if (type == "adaptive-nn") {
     const DirectModelParams<double>& m = s.controller.direct_model;
     if (m.training.momentum != 0 || m.training.weight_decay != 0 || m.training.gradient_clip != 0)
