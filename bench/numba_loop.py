@@ -20,7 +20,7 @@ import numpy as np
 def _wrap(a):
     if -math.pi < a <= math.pi:
         return a
-    a = math.fmod(a + math.pi, 2 * math.pi)
+    a = np.fmod(a + math.pi, 2 * math.pi)  # numba has no math.fmod
     if a <= 0:
         a += 2 * math.pi
     return a - math.pi
