@@ -187,3 +187,34 @@ def test_a_category_may_relax_the_criterion_and_only_its_runs_are_judged_by_it(t
     # ... fails where faults count and succeeds where they do not
     assert not rows["strict"]["success"] and not rows["strict"]["pass_faults"]
     assert rows["faults_allowed"]["success"] and rows["faults_allowed"]["pass_faults"]
+
+
+SIZED = """\
+seed: 2
+scenarios: {{circular: {scenarios}/circular.yaml}}
+controllers: [fixed, computed-torque]
+overrides: {{duration: 4.0}}
+categories:
+  mass:
+    parameters: {{scale: [1.0, 2.0]}}
+    overrides: {{plant.robot.chassis_mass: scale * plant.chassis_mass}}
+  torque_noise:
+    parameters: {{sigma: [0.5, 1.0]}}
+    overrides: {{plant.disturbance.noise: sigma}}
+"""
+
+
+@pytest.mark.skipif(not hasattr(backstep, "simulate_batch"),
+                    reason="the batched simulator (backstep.simulate_batch) is not in this build")
+def test_tasks_are_sized_by_the_path_that_computes_them(tmp_path, scenarios):
+    """The SIMD kernel's runs by its cost, the runs simulate_batch hands to the scalar core by the loop's."""
+    from backstep.sweep import kernel
+
+    plan = make_plan(load_sweep(write(tmp_path, SIZED.format(scenarios=scenarios))))
+    periods = plan.bases["circular"].periods
+    per_run = {(b.controller, b.category): b.estimated_seconds / len(b.runs) for b in plan.batches}
+    assert per_run[("fixed", "mass")] == kernel.estimated_seconds("fixed", periods, True)
+    assert per_run[("fixed", "torque_noise")] == kernel.estimated_seconds("fixed", periods, False)
+    for category in ("mass", "torque_noise"):
+        assert per_run[("computed-torque", category)] == kernel.estimated_seconds("computed-torque", periods, False)
+    assert kernel.estimated_seconds("fixed", periods, True) < kernel.estimated_seconds("fixed", periods, False) / 5

@@ -211,7 +211,8 @@ def make_plan(spec: SweepSpec, validate: bool = True) -> Plan:
     batches: List[Batch] = []
     for (label, cat_name, ci), runs in groups.items():
         ctrl = spec.controllers[ci]
-        est = kernel.estimated_seconds(ctrl.type, bases[label].periods)
+        est = kernel.estimated_seconds(ctrl.type, bases[label].periods,
+                                       _runs_in_simd_kernel(bases[label].path, ctrl.type, overrides[runs[0]]))
         size = spec.batch_runs or max(1, int(round(spec.batch_seconds / est)))
         for chunk in np.array_split(np.asarray(runs, dtype=np.int64), math.ceil(len(runs) / size)):
             batches.append(Batch(len(batches), label, bases[label].path, cat_name, ctrl.label, ctrl.type, chunk,
@@ -251,6 +252,21 @@ def _pose(value: Any) -> Optional[List[float]]:
 
 def _show_values(values: Dict[str, float]) -> str:
     return ", ".join(f"{k} = {v:.6g}" for k, v in values.items())
+
+
+def _runs_in_simd_kernel(path: str, controller: str, overrides: Dict[str, Any]) -> bool:
+    """Whether simulate_batch runs this group's runs in its SIMD kernel (judged by the first; a group's runs
+    differ only in values): the computed-torque controllers and the real loop's imperfections go to the
+    scalar core and cost what simulate() costs, so their tasks are sized by the loop's cost."""
+    if not kernel.batched_simulator():
+        return False
+    reason = getattr(_core, "batch_scalar_reason", None)
+    if reason is None:
+        return True
+    try:
+        return reason(load_scenario(path, overrides), controller) is None
+    except (_core.ConfigError, ValueError):
+        return False  # a run the core rejects: validation names it, or its row holds the error
 
 
 def _validate(spec: SweepSpec, bases: Dict[str, BaseScenario], overrides: Sequence[Dict[str, Any]],
