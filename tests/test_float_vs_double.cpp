@@ -62,7 +62,9 @@ TEST(FloatVsDouble, EveryControllerEveryRow) {
         pos = std::max(pos, std::hypot(double(lf[k].x) - ld[k].x, double(lf[k].y) - ld[k].y));
       const Vec3<double> kd(ld.back().k_x, ld.back().k_y, ld.back().k_theta);
       const Vec3<double> kf(lf.back().k_x, lf.back().k_y, lf.back().k_theta);
-      const double gain = ((kf - kd).cwiseQuotient(kd)).cwiseAbs().maxCoeff();
+      // Relative difference of the final gains (a controller without gains, pure pursuit, logs zeros).
+      const double gain = kd.cwiseAbs().maxCoeff() > 0 ? ((kf - kd).cwiseQuotient(kd)).cwiseAbs().maxCoeff()
+                                                       : (kf - kd).cwiseAbs().maxCoeff();
       const Weights wd = weights_of(d.controller()), wf = weights_of(f.controller());
       double weight = 0;
       if (wd.W.size() > 0) {

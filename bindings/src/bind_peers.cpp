@@ -29,13 +29,13 @@ void bind_pure_pursuit(py::module_& m) {
       .def_readwrite("approach_distance", &P::approach_distance, "d_app [m] (0 = no approach slow-down)")
       .def_readwrite("approach_min_speed", &P::approach_min_speed, "[m/s]")
       .def_readwrite("goal_tolerance", &P::goal_tolerance, "[m]: stop this close to the end")
-      .def_readwrite("rotate_to_heading", &P::rotate_to_heading)
+      .def_readwrite("rotate_to_heading", &P::rotate_to_heading, "turn on the spot first when the path is far off the heading")
       .def_readwrite("rotate_min_angle", &P::rotate_min_angle, "[rad]")
       .def_readwrite("rotate_speed", &P::rotate_speed, "[rad/s]")
       .def_readwrite("along_track_gain", &P::along_track_gain, "k_s [1/s] (0 = a pure path follower)")
       .def_readwrite("path_horizon", &P::path_horizon, "[s] of the reference sampled ahead")
       .def_readwrite("path_samples", &P::path_samples, "grid points of the path window")
-      .def("validate", [](const P& p) { check(p.validate()); });
+      .def("validate", [](const P& p) { check(p.validate()); }, "Raise ValueError naming the key of a value out of range.");
 
   m.def("lookahead_distance", &lookahead_distance<S>, py::arg("speed"), py::arg("params"),
         "L = clamp(|v| t_L, L_min, L_max).");
@@ -54,16 +54,16 @@ void bind_pure_pursuit(py::module_& m) {
       .def_readonly("speed", &PS::speed, "|v_c| before the limits [m/s]")
       .def_readonly("direction", &PS::direction, "+1 forwards, -1 backwards")
       .def_readonly("closest", &PS::closest, "index of the closest path point (0: the reference now)")
-      .def_readonly("path_ends", &PS::path_ends)
-      .def_readonly("rotating", &PS::rotating)
-      .def_readonly("stopped", &PS::stopped);
+      .def_readonly("path_ends", &PS::path_ends, "the reference stops or reverses within the window")
+      .def_readonly("rotating", &PS::rotating, "turning on the spot towards the carrot")
+      .def_readonly("stopped", &PS::stopped, "within the goal tolerance of the end");
 
   py::class_<PurePursuitController<S>, Controller<S>>(
       m, "PurePursuitController",
       "Regulated Pure Pursuit into the back-stepping baseline's limits and wheel loop (\"pure-pursuit\"). Build "
       "one with make_controller(scenario, 'pure-pursuit').")
-      .def_property_readonly("pursuit_state", &PurePursuitController<S>::pursuit_state)
-      .def_property_readonly("params", &PurePursuitController<S>::params)
+      .def_property_readonly("pursuit_state", &PurePursuitController<S>::pursuit_state, "PursuitState of the last step")
+      .def_property_readonly("params", &PurePursuitController<S>::params, "its PurePursuitParams")
       .def_property_readonly("clock", &PurePursuitController<S>::clock, "the sum of its valid steps' dt [s]");
 }
 
@@ -82,10 +82,10 @@ void bind_nmpc_side(py::module_& m) {
       .def_readwrite("terminal_weight", &N::terminal_weight, "w_N [s]")
       .def_readwrite("max_iterations", &N::max_iterations, "IPOPT max_iter")
       .def_readwrite("tolerance", &N::tolerance, "IPOPT tol")
-      .def_readwrite("warm_start", &N::warm_start)
+      .def_readwrite("warm_start", &N::warm_start, "start each solve from the last solution, shifted")
       .def("periods_per_solve", &N::periods_per_solve, py::arg("control_period"),
            "Control periods per solve; 0 when step is not a whole number of them.")
-      .def("validate", [](const N& n) { check(n.validate()); });
+      .def("validate", [](const N& n) { check(n.validate()); }, "Raise ValueError naming the key of a value out of range.");
 
   m.def("external_command_types", &external_command_types,
         "Controllers whose command a driver sets each period (nmpc: backstep.simulate runs it).");
@@ -101,8 +101,8 @@ void bind_nmpc_side(py::module_& m) {
            py::arg_v("loop", BacksteppingParams<S>{}, "BacksteppingParams()"), py::arg("name") = "nmpc")
       .def("set_command", &ExternalCommandController<S>::set_command, py::arg("command"), py::arg("held") = false,
            "[v_c, omega_c] for the following steps; held: the planner failed and this is the last one again.")
-      .def_property_readonly("command", &ExternalCommandController<S>::command)
-      .def_property_readonly("held", &ExternalCommandController<S>::held);
+      .def_property_readonly("command", &ExternalCommandController<S>::command, "the [v_c, omega_c] it follows")
+      .def_property_readonly("held", &ExternalCommandController<S>::held, "True while the planner failed and the last command is held");
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
-# The default robustness study (`make sweep`): the five controllers against
-# perturbed starts, plants, torques and sensors on three of the paper's paths,
-# about 10 000 runs. Format: config/sweeps/README.md. Every run of a case (one
+# The default robustness study (`make sweep`): every controller of the core
+# (the paper's five and regulated pure pursuit; the NMPC, planned in Python,
+# is too slow for a sweep) against perturbed starts, plants, torques and
+# sensors on three of the paper's paths, about 12 000 runs. Format: config/sweeps/README.md. Every run of a case (one
 # perturbation) is made with each controller, so they are compared on the
 # same perturbations; a case's random draws come from the seed and its index.
-title: Robustness of the five controllers
+title: Robustness of every controller
 description: >
   Monte Carlo study of the paper's claims: zero tracking error regardless of
   the initial position, and robustness to model uncertainty, measured by the
@@ -16,7 +17,7 @@ scenarios:                       # label: scenario file (relative to this file)
   linear: ../scenarios/linear.yaml
   sinusoidal: ../scenarios/sinusoidal.yaml
 
-controllers: all                 # fixed, adaptive-exact, adaptive-nn, computed-torque, nn-computed-torque
+controllers: all                 # the core's: fixed, adaptive-exact, adaptive-nn, computed-torque, nn-computed-torque, pure-pursuit
 
 success:                         # a run succeeds when all hold
   position_tolerance: 0.05       # [m] max true position error over the last 20 % of the run

@@ -202,7 +202,9 @@ class PathWindow {
  public:
   /// One grid point of the path: where the reference is then and how fast it goes.
   struct Point {
-    Scalar x, y, v;  ///< position [m] and signed speed v_r [m/s]
+    Scalar x;  ///< position [m]
+    Scalar y;  ///< position [m]
+    Scalar v;  ///< signed speed v_r [m/s]
   };
 
   /// A window of `samples` grid points over the next `horizon` seconds of the reference.

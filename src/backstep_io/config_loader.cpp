@@ -590,7 +590,9 @@ const std::vector<RobotKey>& robot_keys() {
        "c, caster contact ahead (+) or behind (-) the axle midpoint (non-zero; tipping limits, physics engine)",
        RobotKey::none},
       {"friction_coefficient", &RobotParams<double>::friction_coefficient, "", &kPositive,
-       "mu, wheel-floor friction coefficient (traction limit, physics engine)", RobotKey::none},
+       "mu, wheel-floor friction coefficient the traction limit assumes (controller.limits.physical; "
+       "MuJoCo reads mujoco.floor_friction)",
+       RobotKey::none},
   };
   return k;
 }

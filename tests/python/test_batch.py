@@ -37,7 +37,7 @@ def assert_same_metrics(batch_metrics, i, metrics):
             assert got == value, f"{key}: run {i}: {got!r} vs simulate {value!r}"
 
 
-@pytest.mark.parametrize("controller", backstep.controller_types())
+@pytest.mark.parametrize("controller", backstep._core.controller_types())
 def test_every_run_equals_simulate(scenarios, controller):
     base = scenarios / "circular_mismatch.yaml"
     sets = perturbed(5)
@@ -65,9 +65,19 @@ def test_a_list_of_paths_dicts_and_configs(scenarios):
     assert res.scenarios == ["circular", "sinusoidal", "from-dict", "linear"]
     for i, s in enumerate(runs):
         assert_same_metrics(res.metrics, i, backstep.simulate(s, None).metrics)
-    mixed = backstep.simulate_batch(scenarios / "linear.yaml", overrides=[quick({"controller.type": t})
-                                                                            for t in backstep.controller_types()])
-    assert mixed.controllers == list(backstep.controller_types())
+    core = list(backstep._core.controller_types())
+    mixed = backstep.simulate_batch(scenarios / "linear.yaml", overrides=[quick({"controller.type": t}) for t in core])
+    assert mixed.controllers == core
+
+
+@pytest.mark.parametrize("controller", backstep._core.external_command_types())
+def test_a_controller_driven_from_python_is_refused(scenarios, controller):
+    # Its planner runs in Python each period: the core alone would hold a zero command.
+    with pytest.raises(ValueError, match=f"run 0: controller '{controller}' is driven from Python.*backstep.simulate"):
+        backstep.simulate_batch([scenarios / "linear.yaml"], controller)
+    # A scenario file cannot name it (the loader takes the core's controllers only).
+    with pytest.raises(backstep.ConfigError, match=controller):
+        backstep.simulate_batch(scenarios / "linear.yaml", overrides=[quick({"controller.type": controller})])
 
 
 def test_the_result_keeps_its_logs_alive(scenarios):

@@ -43,7 +43,7 @@ def test_run_batch_reports_its_batch_and_compute_time(scenarios):
                     reason="the batched simulator (backstep.simulate_batch) is not in this build")
 def test_the_batched_simulator_gives_the_loops_metrics(scenarios):
     path = str(scenarios / "circular.yaml")
-    for controller in backstep.controller_types():
+    for controller in backstep._core.controller_types():  # a sweep runs the core's (nmpc: simulate only)
         batched, errors, used = kernel.simulate_runs(path, controller, RUNS)
         assert used and errors == [None] * len(RUNS)
         loop, _ = kernel.simulate_loop(path, controller, RUNS)

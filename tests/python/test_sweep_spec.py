@@ -139,10 +139,11 @@ def test_the_cli_prints_one_error_line_and_exits_2(tmp_path, scenarios):
     assert not (tmp_path / "out").exists()
 
 
-def test_the_default_study_is_a_valid_sweep_of_about_ten_thousand_runs(repo):
+def test_the_default_study_is_a_valid_sweep_of_about_twelve_thousand_runs(repo):
     plan = make_plan(load_sweep(repo / "config" / "sweeps" / "robustness.yaml"))
-    assert 9_500 <= plan.runs <= 10_500
-    assert {c.type for c in plan.spec.controllers} == set(backstep.controller_types())
+    assert 11_500 <= plan.runs <= 12_500
+    # 'all' is the core's controllers; the NMPC (planned in Python each period) is not swept.
+    assert {c.type for c in plan.spec.controllers} == set(backstep._core.controller_types())
     cats = {c.name for c in plan.spec.categories}
     assert {"initial_pose", "mass", "inertia", "wheel_radius", "half_track", "com_offset", "friction",
             "load_torque", "torque_step", "torque_noise", "sensor_noise", "delay", "dropout"} <= cats

@@ -9,11 +9,12 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'MujocoConfig', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'ExternalCommandController', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'MujocoConfig', 'NmpcSettings', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'PurePursuitController', 'PurePursuitParams', 'PursuitState', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'circle_segment_exit', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'curvature_regulated_speed', 'external_command_types', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'lookahead_distance', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'pure_pursuit_curvature', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
     What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
     """
+    command_held: typing.ClassVar[Status]
     command_limited: typing.ClassVar[Status]
     fault_invalid_dt: typing.ClassVar[Status]
     fault_invalid_input: typing.ClassVar[Status]
@@ -1675,6 +1676,14 @@ class ControllerConfig:
     def latency_compensation(self, arg0: LatencyCompensation) -> None:
         ...
     @property
+    def nmpc(self) -> NmpcSettings:
+        """
+        horizon, weights and solver of nmpc (controller.nmpc)
+        """
+    @nmpc.setter
+    def nmpc(self, arg0: NmpcSettings) -> None:
+        ...
+    @property
     def nn_computed_torque(self) -> NnComputedTorqueLoop:
         """
         network, tuning law and K_w of nn-computed-torque
@@ -1705,6 +1714,14 @@ class ControllerConfig:
         """
     @pretrain.setter
     def pretrain(self, arg0: bool) -> None:
+        ...
+    @property
+    def pure_pursuit(self) -> PurePursuitParams:
+        """
+        the law of pure-pursuit (controller.pure_pursuit)
+        """
+    @pure_pursuit.setter
+    def pure_pursuit(self, arg0: PurePursuitParams) -> None:
         ...
     @property
     def type(self) -> str:
@@ -2363,6 +2380,10 @@ class ScenarioRun:
         """
     def __repr__(self) -> str:
         ...
+    def drive(self, plan: typing.Any) -> int:
+        """
+        Run to the end (an external-command controller: nmpc) with plan(ref, measured_state) called at every period for the command: what the controller measured (sensors, delay, latency compensation applied), the reference sample now; it returns [v_c, omega_c], or None to hold the last one (Status.command_held). An exception in plan holds the command for the rest of the run and is raised at its end. Returns the number of faulted periods.
+        """
     def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
         """
         The metrics of what has run so far.
@@ -2371,6 +2392,10 @@ class ScenarioRun:
         """
         The metrics as the CLI's metrics.json text.
         """
+    def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> ReferenceSample:
+        """
+        The run's reference at time t [s] (its own trajectory).
+        """
     def reset(self) -> None:
         """
         Back to t = 0; the log is cleared in place (views taken earlier see the new run).
@@ -2378,6 +2403,10 @@ class ScenarioRun:
     def run(self) -> int:
         """
         Run to the end (GIL released). Returns the number of faulted control periods.
+        """
+    def set_command(self, command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], held: bool = False) -> None:
+        """
+        For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel loop; held marks it as the last command again (the planner failed: Status.command_held).
         """
     def step(self) -> Status:
         """
@@ -2437,6 +2466,11 @@ class ScenarioRun:
         """
         [x, y, theta, v, omega] now
         """
+    @property
+    def time(self) -> float:
+        """
+        t of the next step [s] (rows x T, as the loop computes it)
+        """
 class ScenarioRunFloat:
     """
     A scenario built for one controller, in float: run() it (the GIL is released), then read its log (a read-only N x 31 view of the run's own buffer) and metrics.
@@ -2447,6 +2481,10 @@ class ScenarioRunFloat:
         """
     def __repr__(self) -> str:
         ...
+    def drive(self, plan: typing.Any) -> int:
+        """
+        Run to the end (an external-command controller: nmpc) with plan(ref, measured_state) called at every period for the command: what the controller measured (sensors, delay, latency compensation applied), the reference sample now; it returns [v_c, omega_c], or None to hold the last one (Status.command_held). An exception in plan holds the command for the rest of the run and is raised at its end. Returns the number of faulted periods.
+        """
     def metrics(self, reach_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.05) -> Metrics:
         """
         The metrics of what has run so far.
@@ -2455,6 +2493,10 @@ class ScenarioRunFloat:
         """
         The metrics as the CLI's metrics.json text.
         """
+    def reference(self, t: typing.SupportsFloat | typing.SupportsIndex) -> ReferenceSample:
+        """
+        The run's reference at time t [s] (its own trajectory).
+        """
     def reset(self) -> None:
         """
         Back to t = 0; the log is cleared in place (views taken earlier see the new run).
@@ -2462,6 +2504,10 @@ class ScenarioRunFloat:
     def run(self) -> int:
         """
         Run to the end (GIL released). Returns the number of faulted control periods.
+        """
+    def set_command(self, command: typing.Annotated[numpy.typing.ArrayLike, numpy.float32, "[2, 1]"], held: bool = False) -> None:
+        """
+        For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel loop; held marks it as the last command again (the planner failed: Status.command_held).
         """
     def step(self) -> Status:
         """
@@ -2520,6 +2566,331 @@ class ScenarioRunFloat:
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float32], "[5, 1]"]:
         """
         [x, y, theta, v, omega] now
+        """
+    @property
+    def time(self) -> float:
+        """
+        t of the next step [s] (rows x T, as the loop computes it)
+        """
+class PurePursuitParams:
+    """
+    The law of pure-pursuit (controller.pure_pursuit): lookahead, regulation, approach, rotate-to-heading, timing term, path window.
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the key of a value out of range.
+        """
+    @property
+    def along_track_gain(self) -> float:
+        """
+        k_s [1/s] (0 = a pure path follower)
+        """
+    @along_track_gain.setter
+    def along_track_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def approach_distance(self) -> float:
+        """
+        d_app [m] (0 = no approach slow-down)
+        """
+    @approach_distance.setter
+    def approach_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def approach_min_speed(self) -> float:
+        """
+        [m/s]
+        """
+    @approach_min_speed.setter
+    def approach_min_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def goal_tolerance(self) -> float:
+        """
+        [m]: stop this close to the end
+        """
+    @goal_tolerance.setter
+    def goal_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lookahead_time(self) -> float:
+        """
+        t_L [s]: L = |v| t_L, clamped
+        """
+    @lookahead_time.setter
+    def lookahead_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_lookahead_distance(self) -> float:
+        """
+        L_max [m]
+        """
+    @max_lookahead_distance.setter
+    def max_lookahead_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_lookahead_distance(self) -> float:
+        """
+        L_min [m]
+        """
+    @min_lookahead_distance.setter
+    def min_lookahead_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def path_horizon(self) -> float:
+        """
+        [s] of the reference sampled ahead
+        """
+    @path_horizon.setter
+    def path_horizon(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def path_samples(self) -> int:
+        """
+        grid points of the path window
+        """
+    @path_samples.setter
+    def path_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def regulation_min_radius(self) -> float:
+        """
+        R_min [m] (0 = no curvature regulation)
+        """
+    @regulation_min_radius.setter
+    def regulation_min_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def regulation_min_speed(self) -> float:
+        """
+        [m/s]
+        """
+    @regulation_min_speed.setter
+    def regulation_min_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rotate_min_angle(self) -> float:
+        """
+        [rad]
+        """
+    @rotate_min_angle.setter
+    def rotate_min_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rotate_speed(self) -> float:
+        """
+        [rad/s]
+        """
+    @rotate_speed.setter
+    def rotate_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rotate_to_heading(self) -> bool:
+        """
+        turn on the spot first when the path is far off the heading
+        """
+    @rotate_to_heading.setter
+    def rotate_to_heading(self, arg0: bool) -> None:
+        ...
+class PursuitState:
+    """
+    What the last step of pure-pursuit decided.
+    """
+    @property
+    def carrot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        the lookahead point in the robot frame [m]
+        """
+    @property
+    def closest(self) -> int:
+        """
+        index of the closest path point (0: the reference now)
+        """
+    @property
+    def curvature(self) -> float:
+        """
+        kappa [1/m]
+        """
+    @property
+    def direction(self) -> float:
+        """
+        +1 forwards, -1 backwards
+        """
+    @property
+    def lookahead(self) -> float:
+        """
+        L [m]
+        """
+    @property
+    def path_ends(self) -> bool:
+        """
+        the reference stops or reverses within the window
+        """
+    @property
+    def rotating(self) -> bool:
+        """
+        turning on the spot towards the carrot
+        """
+    @property
+    def speed(self) -> float:
+        """
+        |v_c| before the limits [m/s]
+        """
+    @property
+    def stopped(self) -> bool:
+        """
+        within the goal tolerance of the end
+        """
+class PurePursuitController(Controller):
+    """
+    Regulated Pure Pursuit into the back-stepping baseline's limits and wheel loop ("pure-pursuit"). Build one with make_controller(scenario, 'pure-pursuit').
+    """
+    @property
+    def clock(self) -> float:
+        """
+        the sum of its valid steps' dt [s]
+        """
+    @property
+    def params(self) -> PurePursuitParams:
+        """
+        its PurePursuitParams
+        """
+    @property
+    def pursuit_state(self) -> PursuitState:
+        """
+        PursuitState of the last step
+        """
+class NmpcSettings:
+    """
+    Horizon, weights and solver of the Python NMPC (controller.nmpc).
+    """
+    def __init__(self) -> None:
+        ...
+    def periods_per_solve(self, control_period: typing.SupportsFloat | typing.SupportsIndex) -> int:
+        """
+        Control periods per solve; 0 when step is not a whole number of them.
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the key of a value out of range.
+        """
+    @property
+    def acceleration_weight(self) -> float:
+        """
+        r_a [s^3/m^2]
+        """
+    @acceleration_weight.setter
+    def acceleration_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def angular_acceleration_weight(self) -> float:
+        """
+        r_alpha [s^3/rad^2]
+        """
+    @angular_acceleration_weight.setter
+    def angular_acceleration_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def heading_weight(self) -> float:
+        """
+        q_theta [1/s]
+        """
+    @heading_weight.setter
+    def heading_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def horizon(self) -> int:
+        """
+        N steps
+        """
+    @horizon.setter
+    def horizon(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        """
+        IPOPT max_iter
+        """
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position_weight(self) -> float:
+        """
+        q_p [1/(m^2 s)]
+        """
+    @position_weight.setter
+    def position_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def speed_weight(self) -> float:
+        """
+        r_v [s/m^2]
+        """
+    @speed_weight.setter
+    def speed_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def step(self) -> float:
+        """
+        h [s]: model step and re-solve interval
+        """
+    @step.setter
+    def step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def terminal_weight(self) -> float:
+        """
+        w_N [s]
+        """
+    @terminal_weight.setter
+    def terminal_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tolerance(self) -> float:
+        """
+        IPOPT tol
+        """
+    @tolerance.setter
+    def tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def turn_rate_weight(self) -> float:
+        """
+        r_omega [s/rad^2]
+        """
+    @turn_rate_weight.setter
+    def turn_rate_weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def warm_start(self) -> bool:
+        """
+        start each solve from the last solution, shifted
+        """
+    @warm_start.setter
+    def warm_start(self, arg0: bool) -> None:
+        ...
+class ExternalCommandController(Controller):
+    """
+    The limits and wheel loop of a controller whose kinematic law runs outside the step ("nmpc"): set_command(), then step().
+    """
+    def __init__(self, loop: BacksteppingParams = ..., name: str = 'nmpc') -> None:
+        ...
+    def set_command(self, command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], held: bool = False) -> None:
+        """
+        [v_c, omega_c] for the following steps; held: the planner failed and this is the last one again.
+        """
+    @property
+    def command(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        the [v_c, omega_c] it follows
+        """
+    @property
+    def held(self) -> bool:
+        """
+        True while the planner failed and the last command is held
         """
 class RecordedRun:
     """
@@ -2670,6 +3041,10 @@ def body_to_wheel(geometry: WheelGeometry, body_velocity: typing.Annotated[numpy
     """
     Inverse kinematics: body velocity [v, omega] -> wheel speeds [phi_dot_R, phi_dot_L] (rad/s).
     """
+def circle_segment_exit(centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], inside: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], outside: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    Where the circle about centre leaves the segment inside -> outside.
+    """
 def command_gain_sensitivity(error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], v_r: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 3]"]:
     """
     dv_c/dalpha of Kanayama's law (2x3).
@@ -2681,6 +3056,14 @@ def controller_types() -> list[str]:
 def cost_gradient(error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], sensitivity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 2]"], command_gain_sensitivity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 3]"], cost_weights: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], form: GradientForm = ...) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     dJ/dalpha.
+    """
+def curvature_regulated_speed(speed: typing.SupportsFloat | typing.SupportsIndex, curvature: typing.SupportsFloat | typing.SupportsIndex, min_radius: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    speed * R / R_min on arcs tighter than R_min.
+    """
+def external_command_types() -> list[str]:
+    """
+    Controllers whose command a driver sets each period (nmpc: backstep.simulate runs it).
     """
 def format_key_table(markdown: bool = False) -> str:
     """
@@ -2730,6 +3113,10 @@ def load_scenario_string(yaml: str, name_for_errors: str = '<string>', overrides
     """
     The same from YAML text; name_for_errors is the file name messages show (its stem the default name).
     """
+def lookahead_distance(speed: typing.SupportsFloat | typing.SupportsIndex, params: PurePursuitParams) -> float:
+    """
+    L = clamp(|v| t_L, L_min, L_max).
+    """
 def make_controller(scenario: ScenarioConfig, type: str = '') -> Controller:
     """
     The controller `type` (default: the scenario's controller.type) built for this scenario.
@@ -2765,6 +3152,10 @@ def polygon_waypoints(corners: typing.Annotated[numpy.typing.ArrayLike, numpy.fl
 def pose_rate(pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     World-frame pose rate q_dot = S(theta) [v, omega].
+    """
+def pure_pursuit_curvature(carrot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> float:
+    """
+    kappa = 2 y / (x^2 + y^2) of the carrot in the robot frame (0 closer than 1 mm).
     """
 def run_batch(configs: collections.abc.Sequence[ScenarioConfig], controller: str = '', logs: bool = False, isa: str = '') -> BatchRuns:
     """

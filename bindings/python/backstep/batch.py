@@ -69,8 +69,9 @@ def simulate_batch(scenarios, controller: Optional[str] = None, *, overrides: Op
                 one run each
     logs:       keep every run's log (``result.logs``); metrics only otherwise
 
-    Raises backstep.ConfigError for a bad file, key or value, ValueError for an unknown controller
-    or a parameter the core rejects, before any run starts.
+    Raises backstep.ConfigError for a bad file, key or value, ValueError for an unknown controller,
+    a controller driven from Python (``external_command_types()``: nmpc, whose planner runs in
+    Python every period; use simulate()) or a parameter the core rejects, before any run starts.
     """
     if overrides is not None:
         if not _is_one_scenario(scenarios):
@@ -85,5 +86,11 @@ def simulate_batch(scenarios, controller: Optional[str] = None, *, overrides: Op
             raise TypeError("simulate_batch: scenarios is a list of scenarios (or one base scenario with "
                             "overrides=[...]); for one run use backstep.simulate")
         configs = [scenario_config(s) for s in scenarios]
+    external = set(_core.external_command_types())
+    for i, cfg in enumerate(configs):
+        name = controller or cfg.controller.type
+        if name in external:
+            raise ValueError(f"simulate_batch: run {i}: controller '{name}' is driven from Python every period "
+                             f"(its planner is not in the C++ core); run it with backstep.simulate")
     runs = _core.run_batch(configs, controller or "", bool(logs))
     return BatchResult(runs, bool(logs))
