@@ -10,12 +10,14 @@
 #                     -> out/bench/peers.json, out/bench/peers.md
 #                     Run it with the CPU lock held: flock /tmp/backstep-cpu.lock make bench-peers
 
+VENV ?= .venv
 NMPC_DEPS_STAMP := $(VENV)/.backstep-casadi
 PEERS_REPS ?= 5
 
 .PHONY: nmpc-deps bench-peers
 
-$(NMPC_DEPS_STAMP): | $(PY)
+# $(PY) is defined in python.mk, read after this file: name the interpreter itself.
+$(NMPC_DEPS_STAMP): | $(VENV)/bin/python
 	$(PIP) install -q "casadi>=3.6"
 	@touch $@
 
