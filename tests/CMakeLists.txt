@@ -73,7 +73,10 @@ set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
 
 # examples/embed: the smallest robot loop, against the installed package and
 # the installed circular scenario (find_package, backstep::core + ::config).
-if(TARGET backstep_config)
+# Not in the sanitizer build: its installed backstep_config is instrumented,
+# and an outside project links it without the sanitizer runtime (the ordinary
+# build runs this test).
+if(TARGET backstep_config AND NOT BACKSTEP_SANITIZE)
   add_test(NAME example_embed
     COMMAND ${CMAKE_COMMAND}
       -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
