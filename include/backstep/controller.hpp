@@ -3,6 +3,8 @@
 // (Kanayama's kinematic law feeding the PD wheel loop).
 #pragma once
 
+#include <memory>
+
 #include "backstep/kanayama.hpp"
 #include "backstep/plant.hpp"
 #include "backstep/traction_limits.hpp"
@@ -43,6 +45,25 @@ class Controller {
   virtual void reset(const PlantState<Scalar>& measured) noexcept = 0;
   /// The name used by the CLI, the config and Python ("fixed", ...).
   virtual const char* name() const noexcept = 0;
+};
+
+/// A controller around another (latency compensation, the pose filter): it
+/// owns the wrapped one, which stays reachable for inspection, and takes its
+/// name. A wrapper implements step() and reset() and forwards them.
+template <class Scalar>
+class ControllerWrapper : public Controller<Scalar> {
+ public:
+  /// Takes ownership of `inner`.
+  explicit ControllerWrapper(std::unique_ptr<Controller<Scalar>> inner) noexcept : inner_(std::move(inner)) {}
+  /// The wrapped controller's name.
+  const char* name() const noexcept override { return inner_->name(); }
+  /// The wrapped controller.
+  const Controller<Scalar>& inner() const noexcept { return *inner_; }
+  /// The wrapped controller, writable.
+  Controller<Scalar>& inner() noexcept { return *inner_; }
+
+ protected:
+  std::unique_ptr<Controller<Scalar>> inner_;  ///< the wrapped controller
 };
 
 /// Everything the back-stepping baseline is configured with.

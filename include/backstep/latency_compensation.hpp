@@ -30,6 +30,7 @@
 
 #include "backstep/controller.hpp"
 #include "backstep/dynamics.hpp"
+#include "backstep/rk4.hpp"
 
 namespace backstep {
 
@@ -131,14 +132,14 @@ class CommandHistory {
 /// controller is reachable for inspection. A faulted step (zero torque)
 /// records the last command and a zero torque: the robot coasts on.
 template <class Scalar, int Capacity = 256>
-class LatencyCompensatedController final : public Controller<Scalar> {
+class LatencyCompensatedController final : public ControllerWrapper<Scalar> {
  public:
   /// The history of commands and torques it predicts from.
   using History = CommandHistory<Scalar, Capacity>;
 
   /// Throws InvalidParameter for a negative delay or an invalid robot; takes ownership.
   LatencyCompensatedController(std::unique_ptr<Controller<Scalar>> inner, const LatencyCompensation<Scalar>& p)
-      : inner_((throw_if_invalid(p.validate()), std::move(inner))), p_(p), model_(p.robot) {}
+      : ControllerWrapper<Scalar>((throw_if_invalid(p.validate()), std::move(inner))), p_(p), model_(p.robot) {}
 
   /// The inner controller's step on the measured pose predicted over the delay; records the command.
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
@@ -174,10 +175,8 @@ class LatencyCompensatedController final : public Controller<Scalar> {
     Vec2<Scalar> eta = measured.template tail<2>();
     history_.for_each_within(p_.delay, [&](const typename History::Entry& e, Scalar dt) noexcept {
       const Vec2<Scalar> u = model_.input_acceleration(e.torque);
-      const auto f = [&](const Vec2<Scalar>& n) noexcept { return model_.acceleration_from_input(n, u); };
-      const Scalar half = dt / Scalar(2);
-      const Vec2<Scalar> k1 = f(eta), k2 = f(eta + half * k1), k3 = f(eta + half * k2), k4 = f(eta + dt * k3);
-      const Vec2<Scalar> next = eta + dt / Scalar(6) * (k1 + Scalar(2) * (k2 + k3) + k4);
+      const auto f = [&](Scalar, const Vec2<Scalar>& n) noexcept { return model_.acceleration_from_input(n, u); };
+      const Vec2<Scalar> next = rk4_step(f, Scalar(0), eta, dt);
       q = integrate_arc(q, Vec2<Scalar>((eta + next) / Scalar(2)), dt);
       eta = next;
     });
@@ -193,12 +192,7 @@ class LatencyCompensatedController final : public Controller<Scalar> {
     last_command_ = measured.template tail<2>();
     inner_->reset(measured);
   }
-  const char* name() const noexcept override { return inner_->name(); }
 
-  /// The wrapped controller.
-  const Controller<Scalar>& inner() const noexcept { return *inner_; }
-  /// The wrapped controller, writable.
-  Controller<Scalar>& inner() noexcept { return *inner_; }
   /// The delay it compensates.
   const LatencyCompensation<Scalar>& params() const noexcept { return p_; }
   /// The filtered model error added to the predicted velocity [m/s, rad/s].
@@ -216,7 +210,7 @@ class LatencyCompensatedController final : public Controller<Scalar> {
     correction_ += gain * (error - correction_);
   }
 
-  std::unique_ptr<Controller<Scalar>> inner_;
+  using ControllerWrapper<Scalar>::inner_;
   LatencyCompensation<Scalar> p_;
   ReducedDynamics<Scalar> model_;
   History history_;

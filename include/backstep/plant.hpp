@@ -297,9 +297,7 @@ class Plant {
     state = x;
     actuator.torque = lagged;
     if (info) {
-      const RobotParams<Scalar>& r = params_.robot;
-      info->wheel_angle_change = Vec2<Scalar>((travel[0] + r.half_track * travel[1]) / r.wheel_radius,
-                                              (travel[0] - r.half_track * travel[1]) / r.wheel_radius);
+      info->wheel_angle_change = body_to_wheel(params_.robot.geometry(), travel);  // [∫φ̇_R, ∫φ̇_L]
     }
     return Status::ok;
   }

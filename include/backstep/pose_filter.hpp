@@ -35,11 +35,11 @@ struct PoseFilterParams {
 /// Any Controller fed the complementary-filtered pose of the file comment
 /// (docs/theory.md 11.4); forwards reset() and name().
 template <class Scalar>
-class PoseFilteredController final : public Controller<Scalar> {
+class PoseFilteredController final : public ControllerWrapper<Scalar> {
  public:
   /// Throws InvalidParameter for a negative time constant; takes ownership.
   PoseFilteredController(std::unique_ptr<Controller<Scalar>> inner, const PoseFilterParams<Scalar>& p)
-      : inner_((throw_if_invalid(p.validate()), std::move(inner))), p_(p) {}
+      : ControllerWrapper<Scalar>((throw_if_invalid(p.validate()), std::move(inner))), p_(p) {}
 
   Status step(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured, Scalar dt,
               ControlOutput<Scalar>& out) noexcept override {
@@ -73,17 +73,12 @@ class PoseFilteredController final : public Controller<Scalar> {
     }
     inner_->reset(measured);
   }
-  const char* name() const noexcept override { return inner_->name(); }
 
-  /// The wrapped controller.
-  const Controller<Scalar>& inner() const noexcept { return *inner_; }
-  /// The wrapped controller, writable.
-  Controller<Scalar>& inner() noexcept { return *inner_; }
   /// The filtered pose [x, y, θ].
   const Vec3<Scalar>& estimate() const noexcept { return estimate_; }
 
  private:
-  std::unique_ptr<Controller<Scalar>> inner_;
+  using ControllerWrapper<Scalar>::inner_;
   PoseFilterParams<Scalar> p_;
   Vec3<Scalar> estimate_ = Vec3<Scalar>::Zero();
   Vec2<Scalar> velocity_ = Vec2<Scalar>::Zero();

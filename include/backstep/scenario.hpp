@@ -387,13 +387,12 @@ std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s
 }
 }  // namespace detail
 
-/// The ExternalCommandController in `c` (itself, or inside the pose
-/// filter's and the latency compensation's wrappers); nullptr if there is none.
+/// The ExternalCommandController in `c` (itself, or inside any wrapper:
+/// the pose filter, the latency compensation); nullptr if there is none.
 template <class Scalar>
 ExternalCommandController<Scalar>* external_command_of(Controller<Scalar>& c) noexcept {
   if (auto* e = dynamic_cast<ExternalCommandController<Scalar>*>(&c)) return e;
-  if (auto* w = dynamic_cast<PoseFilteredController<Scalar>*>(&c)) return external_command_of(w->inner());
-  if (auto* w = dynamic_cast<LatencyCompensatedController<Scalar>*>(&c)) return external_command_of(w->inner());
+  if (auto* w = dynamic_cast<ControllerWrapper<Scalar>*>(&c)) return external_command_of(w->inner());
   return nullptr;
 }
 

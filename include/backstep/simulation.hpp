@@ -61,7 +61,7 @@ struct LogRow {
   Scalar theta_r;  ///< [rad]
   Scalar v_r;      ///< reference speed [m/s]
   Scalar omega_r;  ///< reference yaw rate [rad/s]
-  Scalar e_x;      ///< true tracking error in the robot frame [m]
+  Scalar e_x;      ///< the controller's tracking error, from the pose it measured, robot frame [m]
   Scalar e_y;      ///< [m]
   Scalar e_theta;  ///< [rad]
   Scalar v;        ///< true body velocity [m/s]
@@ -98,6 +98,13 @@ inline constexpr std::array<const char*, kLogColumns> kLogColumnUnits = {
     "m/s", "rad/s", "m/s", "rad/s", "N m", "N m", "1/s", "1/m^2", "1/m", "m/s", "rad/s", "bits",
     "m", "m", "rad", "m/s", "rad/s", "N m", "N m"};
 
+/// e_p of the reference against the true pose of a log row: the true
+/// tracking error (with ideal sensors the controller's e_x, e_y, e_θ, bit for bit).
+template <class Scalar>
+Vec3<Scalar> true_tracking_error(const LogRow<Scalar>& r) noexcept {
+  return tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));
+}
+
 /// The metrics of a log of `periods` control periods of length `period`
 /// (its rows so far). The one computation for the core's loop and any
 /// other loop that fills LogRows (a physics engine's).
@@ -106,9 +113,7 @@ Metrics log_metrics(const std::vector<LogRow<Scalar>>& log, double period, long 
                     double reach_threshold = 0.05) noexcept {
   MetricsAccumulator<Scalar> acc(period, period * double(periods), reach_threshold);
   for (const LogRow<Scalar>& r : log) {
-    // The true tracking error: the reference against the true pose (with ideal
-    // sensors the controller's error, bit for bit).
-    const Vec3<Scalar> e = tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));
+    const Vec3<Scalar> e = true_tracking_error(r);
     acc.add({r.t, e[0], e[1], e[2], r.v, r.omega, r.omega_c, r.tau_r, r.tau_l,
              has(static_cast<Status>(unsigned(r.status)), Status::torque_saturated)});
   }
@@ -130,7 +135,8 @@ class Simulation {
         p_((throw_if_invalid(params.validate()), params)),
         sensors_(p_.sensors, p_.control_period),
         sensing_(!p_.sensors.ideal()),
-        actuated_(plant.params().actuator.active()) {
+        // The motors' state, the torque noise's period or the wheels' travel are needed.
+        detailed_plant_step_(sensing_ || plant.params().actuator.active() || plant.params().disturbance.noisy()) {
     static_assert(sizeof(LogRow<Scalar>) == kLogColumns * sizeof(Scalar), "LogRow must be densely packed");
     log_.reserve(std::size_t(p_.periods()));
     reset();
@@ -182,7 +188,7 @@ class Simulation {
     row.x_m = measured[0], row.y_m = measured[1], row.theta_m = measured[2];
     row.v_m = measured[3], row.omega_m = measured[4];
     Status sp;
-    if (sensing_ || actuated_ || plant_.params().disturbance.noisy()) {
+    if (detailed_plant_step_) {
       PlantStepInfo<Scalar> info;
       sp = plant_.step(state_, actuator_, out.torque, t, T, p_.substeps, &info);
       wheel_change_ = info.wheel_angle_change;
@@ -211,7 +217,7 @@ class Simulation {
 
   /// e_p of the reference against the true pose of a log row.
   static Vec3<Scalar> true_error(const LogRow<Scalar>& r) noexcept {
-    return tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));
+    return true_tracking_error(r);
   }
 
   /// The log so far, one row per period.
@@ -229,7 +235,7 @@ class Simulation {
   Controller<Scalar>& ctrl_;
   SimulationParams<Scalar> p_;
   SensorModel<Scalar> sensors_;
-  bool sensing_, actuated_;
+  bool sensing_, detailed_plant_step_;
   std::vector<LogRow<Scalar>> log_;
   PlantState<Scalar> state_;
   ActuatorState<Scalar> actuator_;

@@ -17,10 +17,11 @@ but the ratios.
 from __future__ import annotations
 
 import glob
-import json
 import os
 import re
 from typing import Any, Dict, List, Optional, Sequence
+
+from ._study import write_study
 
 __all__ = ["CONTROLLERS", "GAIN_SETS", "NORMALISED", "PAPER_SCENARIOS", "VARIANTS", "benchmark_scenarios", "cuts",
            "run_study", "write_report"]
@@ -107,9 +108,6 @@ def _mean(values: List[float]) -> float:
 
 def write_report(rows: List[Dict[str, Any]], out_dir: str) -> str:
     """report.md and summary.json in out_dir; returns the report's path."""
-    os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump(rows, f, indent=1)
     c = cuts(rows)
     columns = list(dict.fromkeys((v, a) for (_, _, v, a) in c))
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
@@ -152,10 +150,7 @@ def write_report(rows: List[Dict[str, Any]], out_dir: str) -> str:
                      " | ".join(cells) + " |")
     bad = [r for r in rows if not r["finite"] or r["faults"]]
     lines += ["", f"Runs with a fault or a non-finite torque: {len(bad)} of {len(rows)}.", ""]
-    path = os.path.join(out_dir, "report.md")
-    with open(path, "w", encoding="utf-8") as f:
-        f.write("\n".join(lines))
-    return path
+    return write_study(out_dir, rows, lines)
 
 
 def main(out_dir: str, config_dir: str = "config") -> int:

@@ -21,9 +21,10 @@ Conditions (the keys are the scenario's, see config/README.md):
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from ._study import write_study
 
 __all__ = ["CONDITIONS", "NOISE_ROBUST", "SCENARIOS", "run_study", "write_report"]
 
@@ -109,9 +110,6 @@ def _cell(r: Dict[str, Any]) -> str:
 
 def write_report(rows: List[Dict[str, Any]], out_dir: str) -> str:
     """report.md and summary.json in out_dir; returns the report's path."""
-    os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump(rows, f, indent=1)
     by = {(r["condition"], r["controller"], r["scenario"]): r for r in rows}
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
@@ -166,10 +164,7 @@ def write_report(rows: List[Dict[str, Any]], out_dir: str) -> str:
     lines.append("")
     bad = [r for r in rows if not r["finite"]]
     lines += [f"Runs with a NaN in the state or the torque: {len(bad)} of {len(rows)}.", ""]
-    path = os.path.join(out_dir, "report.md")
-    with open(path, "w", encoding="utf-8") as f:
-        f.write("\n".join(lines))
-    return path
+    return write_study(out_dir, rows, lines)
 
 
 def main(out_dir: str, config_dir: str = "config") -> int:
