@@ -102,7 +102,7 @@ def main():
         per = (time.perf_counter() - t0) / (loop_n * periods) * 1e9
         if controller == "adaptive-nn":  # simulate() pre-trains in every call: take that out
             t1 = time.perf_counter()
-            backstep.simulate(configs[0], controller, {"duration": base.control_period})
+            backstep.simulate(a.scenario, controller, {"initial_pose": poses[0], "duration": base.control_period})
             per -= (time.perf_counter() - t1) / periods * 1e9
         ns[f"simulate loop {controller}"] = per
         print(f"  backstep.simulate loop, {controller:<14} {per:8.1f} ns per robot-period ({loop_n} robots)")
@@ -143,8 +143,8 @@ def main():
                           for r in reference["fixed"]])
 
     def final_pose_diff(out):
-        # the logs hold the state at the last period's start; compare IAE and the pose one period earlier is not
-        # possible, so compare the position IAE (all periods) only, and the final pose loosely
+        # The Numba and JAX loops integrate the full 5-state RK4 (the core integrates η first and rotates the
+        # stage headings), so they agree with simulate() to round-off: compare their position IAE.
         return float(np.max(np.abs(out[:loop_n, 3] - ref_fixed[:, 3])))
 
     sys.path.insert(0, HERE)

@@ -18,9 +18,9 @@ include(GoogleTest)
 # on (support/eigen_checks.hpp, included first into every unit), so a step
 # can forbid Eigen's allocator in any build type.
 set(BACKSTEP_TEST_GROUPS
-  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims test_traction_limits test_latency_compensation test_noise_robustness"
-  "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner"
-  "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_rk4 test_wheel_pd test_vector_exp test_sin_cos test_random test_sensors test_actuator test_step_normalisation"
+  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims test_traction_limits test_latency_compensation test_noise_robustness test_float_vs_double test_pure_pursuit test_external_command"
+  "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner test_adaptive_wiring test_readme_figures"
+  "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_rk4 test_wheel_pd test_vector_exp test_sin_cos test_random test_sensors test_actuator test_step_normalisation test_metrics"
 )
 
 file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -73,7 +73,10 @@ set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
 
 # examples/embed: the smallest robot loop, against the installed package and
 # the installed circular scenario (find_package, backstep::core + ::config).
-if(TARGET backstep_config)
+# Not in the sanitizer build: its installed backstep_config is instrumented,
+# and an outside project links it without the sanitizer runtime (the ordinary
+# build runs this test).
+if(TARGET backstep_config AND NOT BACKSTEP_SANITIZE)
   add_test(NAME example_embed
     COMMAND ${CMAKE_COMMAND}
       -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}

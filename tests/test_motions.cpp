@@ -17,6 +17,11 @@ TYPED_TEST_SUITE(Motions, test::Scalars);
 
 constexpr double kDeg = EIGEN_PI / 180;
 
+// Pure pursuit, the peer baseline, keeps its published behaviour (Nav2's
+// Regulated Pure Pursuit, pure_pursuit.hpp): it stops within its goal
+// tolerance without turning to the goal heading, and runs no posture law.
+bool is_pure_pursuit(const std::string& type) { return type == "pure-pursuit"; }
+
 // V̇ under perfect velocity tracking is −K_x e_x² − |v_r| K_θ sin² e_θ / K_y
 // for both signs of v_r (finite difference of V along the motion). With the
 // paper's v_r K_θ sin e_θ it would be positive for v_r < 0.
@@ -33,14 +38,16 @@ TYPED_TEST(Motions, LyapunovDecreasesForBothSignsOfTheReferenceSpeed) {
     const Vec3<S> e = tracking_error(qr, q);
     const Vec2<double> vc = kanayama_law(e, vr, wr, k).template cast<double>();
     const Vec3<double> qd = q.template cast<double>(), qrd = qr.template cast<double>();
-    const double h = 1e-5;
+    const double h = 1e-4;
     const auto robot = [&](double, const Vec3<double>& x) { return pose_rate(x, vc); };
     const auto refm = [&](double, const Vec3<double>& x) { return pose_rate(x, Vec2<double>(double(vr), double(wr))); };
     const auto V = [&](double hh) {
       const Vec3<double> a = rk4_step(robot, 0.0, qd, hh), b = rk4_step(refm, 0.0, qrd, hh);
       return kanayama_lyapunov(tracking_error(b, a), double(k.k_y));
     };
-    const double Vdot_fd = (V(h) - V(-h)) / (2 * h);
+    // Fourth-order central difference: ω_c reaches tens of rad/s on these
+    // random states, where the second-order stencil's h² V''' is ~1e-6.
+    const double Vdot_fd = (V(-2 * h) - 8 * V(-h) + 8 * V(h) - V(2 * h)) / (12 * h);
     const double se = std::sin(double(e[2]));
     const double Vdot = -double(k.k_x) * double(e[0]) * double(e[0]) -
                         std::abs(double(vr)) * double(k.k_theta) * se * se / double(k.k_y);
@@ -129,8 +136,8 @@ TYPED_TEST(Motions, AutoMotionBacksUpAtACuspWithoutAHeadingJump) {
     max_step_fwd = std::max(max_step_fwd,
                             std::abs(double(wrap_angle(fwd.sample(S(t)).pose[2] - fwd.sample(S(t - 0.01)).pose[2]))));
     if (t > 3.5 && t < 4.5) min_speed = std::min(min_speed, std::abs(double(a1.v)));
-    if (t < 3.99) EXPECT_GE(double(a1.v), 0.0) << t;
-    if (t > 4.01) EXPECT_LE(double(a1.v), 0.0) << t;
+    if (t < 3.99) { EXPECT_GE(double(a1.v), 0.0) << t; }
+    if (t > 4.01) { EXPECT_LE(double(a1.v), 0.0) << t; }
     EXPECT_NEAR(double(wrap_angle(a1.pose[2])), 0.0, 1e-5) << t;  // a straight line: the robot always faces +x
   }
   EXPECT_LT(max_step_auto, 1e-5);
@@ -210,6 +217,11 @@ TEST(MotionsClosedLoop, EveryControllerDrivesAThreePointTurn) {
   for (const std::string& type : controller_types()) {
     const RunResult r = run_scenario(s, type, 0);
     EXPECT_TRUE(r.finite) << type;
+    if (is_pure_pursuit(type)) {  // slows down at each cusp and stops within its goal tolerance
+      const double tolerance = PurePursuitParams<double>().goal_tolerance;
+      EXPECT_LT(r.final_position, tolerance + 0.01) << type;
+      continue;
+    }
     EXPECT_LT(r.late_position, 0.1) << type;  // all along, through both cusps
     EXPECT_LT(r.final_position, 0.01) << type;
     EXPECT_LT(r.final_heading, 1 * kDeg) << type;
@@ -236,6 +248,7 @@ ScenarioConfig stop_at_pose(bool backed_in) {
 TEST(MotionsClosedLoop, EveryControllerStopsAtAPoseForwardsAndBackwards) {
   for (const bool backed_in : {false, true})
     for (const std::string& type : controller_types()) {
+      if (is_pure_pursuit(type)) continue;
       const ScenarioConfig s = stop_at_pose(backed_in);
       ScenarioRun<double> run(s, type);
       run.simulation().run();
@@ -320,6 +333,12 @@ TYPED_TEST(Motions, JerkLimitRampsTheAccelerationAndNeverOvershoots) {
   lim.accel_max = S(2);
   lim.jerk_max = S(10);
   const double jdt = double(lim.jerk_max * dt), eps = std::is_same<S, double>::value ? 1e-9 : 1e-4;
+  // The rate is a difference of commands: in float it resolves 1 ulp of
+  // v_max over dt (1.2e-5 m/s² here); the stopping profile's rounding
+  // lands within a few tens of those.
+  const double a_res = std::is_same<S, double>::value
+                           ? 1e-9
+                           : 32 * double(std::numeric_limits<float>::epsilon()) * double(lim.v_max) / double(dt);
   // A step to 0.8 m/s, later a step down to −0.5, a step above v_max, then
   // a target that flips every period.
   std::vector<double> target;
@@ -333,12 +352,12 @@ TYPED_TEST(Motions, JerkLimitRampsTheAccelerationAndNeverOvershoots) {
   for (std::size_t k = 0; k < r.v.size(); ++k) {
     ASSERT_LE(std::abs(r.v[k]), double(lim.v_max) * (1 + eps)) << k;
     ASSERT_LE(std::abs(r.a[k]), double(lim.accel_max) * (1 + eps)) << k;  // never 2×
-    ASSERT_LE(std::abs(r.a[k] - prev_a), jdt * (1 + eps) + eps) << k;     // every period, not the first only
+    ASSERT_LE(std::abs(r.a[k] - prev_a), jdt * (1 + eps) + a_res) << k;   // every period, not the first only
     if (k < 200) {
       ASSERT_LE(r.v[k], 0.8 + eps) << k;  // no overshoot of the target
       if (std::abs(r.a[k] - prev_a) > 0.5 * jdt) ++ramp;
     }
-    if (k >= 200 && k < 400) ASSERT_GE(r.v[k], -0.5 - eps) << k;
+    if (k >= 200 && k < 400) { ASSERT_GE(r.v[k], -0.5 - eps) << k; }
     peak_a = std::max(peak_a, std::abs(r.a[k]));
     prev_a = r.a[k];
   }
@@ -421,7 +440,7 @@ TEST(MotionsWatchdog, EveryControllerBrakesToRestAndTracksAgain) {
         distance = std::max(distance, std::hypot(row.x - at_brake[0], row.y - at_brake[1]));
         last_v = row.v;
       }
-      if (row.t < 5 || row.t >= 5.5) EXPECT_FALSE(has(st, Status::watchdog_braking) || has(st, Status::watchdog_holding));
+      if (row.t < 5 || row.t >= 5.5) { EXPECT_FALSE(has(st, Status::watchdog_braking) || has(st, Status::watchdog_holding)); }
     }
     EXPECT_TRUE(braking && holding) << type;
     EXPECT_GT(v_brake, 0.4) << type;
@@ -429,7 +448,9 @@ TEST(MotionsWatchdog, EveryControllerBrakesToRestAndTracksAgain) {
     EXPECT_LT(distance, v_brake * v_brake / (2 * a) + v_brake * s.control_period) << type;
     EXPECT_LT(std::abs(last_v), 0.02) << type;
     const Vec3<double> e = Simulation<double>::true_error(log.back());
-    EXPECT_LT(std::hypot(e[0], e[1]), 0.05) << type;  // tracks again
+    // Tracks again. Not pure pursuit: its clock counts valid steps only, so
+    // after the blackout it follows the path 0.5 s behind (README, the peers).
+    if (!is_pure_pursuit(type)) { EXPECT_LT(std::hypot(e[0], e[1]), 0.05) << type; }
   }
 }
 

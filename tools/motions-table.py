@@ -13,7 +13,7 @@ import pathlib
 import subprocess
 import sys
 
-CONTROLLERS = ["fixed", "adaptive-exact", "adaptive-nn", "computed-torque", "nn-computed-torque"]
+CONTROLLERS = ["fixed", "adaptive-exact", "adaptive-nn", "computed-torque", "nn-computed-torque", "pure-pursuit"]
 
 
 def wrap(a):

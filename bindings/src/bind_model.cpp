@@ -42,6 +42,7 @@ void bind_status(py::module_& m) {
                      {"watchdog_braking", Status::watchdog_braking},
                      {"watchdog_holding", Status::watchdog_holding},
                      {"posture", Status::posture},
+                     {"command_held", Status::command_held},
                      {"fault_invalid_input", Status::fault_invalid_input},
                      {"fault_invalid_dt", Status::fault_invalid_dt}});
   m.def("is_fault", [](Status s) { return is_fault(s); }, py::arg("status"),

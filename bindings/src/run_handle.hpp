@@ -3,6 +3,7 @@
 // double and float instantiations compile in two translation units.
 #pragma once
 
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -22,6 +23,50 @@ struct RunHandle {
   ScenarioConfig config;
   std::unique_ptr<ScenarioRun<Scalar>> run;
   std::string controller;
+};
+
+/// The ExternalCommandController of a run, or ValueError naming `what`.
+template <class Scalar>
+ExternalCommandController<Scalar>& external_command(RunHandle<Scalar>& h, const char* what) {
+  ExternalCommandController<Scalar>* c = external_command_of(h.run->controller());
+  if (!c)
+    throw py::value_error(std::string(what) + ": the controller is " + h.controller +
+                          ", not one whose command comes from outside (external_command_types())");
+  return *c;
+}
+
+/// A Python callable as the planner of an external-command controller:
+/// plan(ref, measured) -> [v_c, omega_c] or None (hold). Called with the GIL
+/// held; an exception is kept (every later period holds) and rethrown by
+/// rethrow() once the run is over, never through the noexcept step.
+template <class Scalar>
+class PythonCommandSource final : public CommandSource<Scalar> {
+ public:
+  explicit PythonCommandSource(py::object plan) : plan_(std::move(plan)) {}
+
+  bool plan(const ReferenceSample<Scalar>& ref, const PlantState<Scalar>& measured,
+            Vec2<Scalar>& command) noexcept override {
+    if (error_) return false;
+    try {
+      const ReferenceSample<double> r{ref.pose.template cast<double>(), double(ref.v), double(ref.omega),
+                                      double(ref.v_dot), double(ref.omega_dot)};
+      const py::object out = plan_(r, Vec5<double>(measured.template cast<double>()));
+      if (out.is_none()) return false;
+      command = out.cast<Vec2<double>>().template cast<Scalar>();
+      return true;
+    } catch (...) {
+      error_ = std::current_exception();
+      return false;
+    }
+  }
+
+  void rethrow() const {
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  py::object plan_;
+  std::exception_ptr error_;
 };
 
 template <class Scalar>
@@ -67,6 +112,47 @@ void bind_run(py::module_& m, const char* name, const char* scalar) {
           },
           "Run to the end (GIL released). Returns the number of faulted control periods.")
       .def("step", [](H& h) { return h.run->simulation().step(); }, "One control period; returns its Status.")
+      .def(
+          "set_command",
+          [](H& h, const Vec2<Scalar>& command, bool held) {
+            external_command(h, "set_command").set_command(command, held);
+          },
+          py::arg("command"), py::arg("held") = false,
+          "For an external-command controller (nmpc): the [v_c, omega_c] the next steps feed the limits and wheel "
+          "loop; held marks it as the last command again (the planner failed: Status.command_held).")
+      .def(
+          "drive",
+          [](H& h, py::object plan) {
+            ExternalCommandController<Scalar>& c = external_command(h, "drive");
+            PythonCommandSource<Scalar> source(std::move(plan));
+            c.set_source(&source);
+            const long faults = h.run->simulation().run();  // the GIL stays held: plan() is Python
+            c.set_source(nullptr);
+            source.rethrow();
+            return faults;
+          },
+          py::arg("plan"),
+          "Run to the end (an external-command controller: nmpc) with plan(ref, measured_state) called at every "
+          "period for the command: what the controller measured (sensors, delay, latency compensation applied), "
+          "the reference sample now; it returns [v_c, omega_c], or None to hold the last one (Status.command_held). "
+          "An exception in plan holds the command for the rest of the run and is raised at its end. Returns the "
+          "number of faulted periods.")
+      .def(
+          "reference",
+          [](const H& h, double t) {
+            const ReferenceSample<Scalar> r = h.run->trajectory().sample(Scalar(t));
+            return ReferenceSample<double>{r.pose.template cast<double>(), double(r.v), double(r.omega),
+                                           double(r.v_dot), double(r.omega_dot)};
+          },
+          py::arg("t"),
+          "The run's reference at time t [s] (its own trajectory).")
+      .def_property_readonly(
+          "time",
+          [](const H& h) {
+            const auto& sim = h.run->simulation();
+            return Scalar(double(sim.log().size()) * double(sim.params().control_period));
+          },
+          "t of the next step [s] (rows x T, as the loop computes it)")
       .def("reset", [](H& h) { h.run->simulation().reset(); },
            "Back to t = 0; the log is cleared in place (views taken earlier see the new run).")
       .def_property_readonly("done", [](const H& h) { return h.run->simulation().done(); },

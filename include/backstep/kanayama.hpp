@@ -220,6 +220,13 @@ class KanayamaController {
         rest_now = true;
         arrived_now = false;
       }
+      // The law keeps α within ±π/2 in continuous time, but a robot that
+      // arrives with speed can overshoot the goal: once it lies well behind
+      // (|α| > 2π/3) the other direction has |α| < π/3, so the robot backs
+      // up instead of turning round on the spot; the margin keeps it from
+      // switching back.
+      else if (std::abs(posture_coordinates(error, direction_now)[1]) > Scalar(2.0943951023931957))
+        direction_now = -direction_now;
       const Scalar rho = std::sqrt(error[0] * error[0] + error[1] * error[1]);
       const Scalar heading = std::abs(error[2]);
       if (rho < posture_.position_tolerance && heading < posture_.heading_tolerance) arrived_now = true;
@@ -232,8 +239,44 @@ class KanayamaController {
     }
     // Finite but huge errors or gains can overflow (Inf, or Inf·0 = NaN).
     if (!all_finite(unlimited)) return hold(out, Status::fault_invalid_input);
+    status |= apply_limits(unlimited, error, dt, out);
+    resting_ = rest_now;
+    arrived_ = arrived_now;
+    direction_ = direction_now;
+    return status;
+  }
+
+  /// The speed, acceleration and jerk limits alone, on the unlimited [v_c, ω_c]
+  /// of any kinematic law (pure pursuit, an MPC's command); `error` is only
+  /// reported in `out`. Real-time safe; a non-finite command or a bad dt
+  /// holds the last command and changes nothing.
+  Status limit(const Vec2<Scalar>& unlimited, const Vec3<Scalar>& error, Scalar dt,
+               KanayamaOutput<Scalar>& out) noexcept {
+    if (!valid_dt(dt)) return hold(out, Status::fault_invalid_dt);
+    if (!all_finite(unlimited)) return hold(out, Status::fault_invalid_input);
+    return apply_limits(unlimited, error, dt, out);
+  }
+
+  /// The limits it was built with.
+  const VelocityLimits<Scalar>& limits() const noexcept { return limits_; }
+  /// The posture law's gains and goal tolerance.
+  const PostureGains<Scalar>& posture_gains() const noexcept { return posture_; }
+  /// The last command [v_c, ω_c], from which the acceleration limit works.
+  const Vec2<Scalar>& last_command() const noexcept { return last_; }
+  /// [v̇_c, ω̇_c] of the last step (what the jerk limit works from).
+  const Vec2<Scalar>& last_command_rate() const noexcept { return rate_; }
+  /// While the reference rests: the posture law's direction (+1 forwards, −1 backwards), else 0.
+  Scalar posture_direction() const noexcept { return resting_ ? direction_ : Scalar(0); }
+  /// While the reference rests: whether the goal tolerance has been reached.
+  bool arrived() const noexcept { return arrived_; }
+
+ private:
+  // The limits on an already checked command (finite, dt valid).
+  Status apply_limits(const Vec2<Scalar>& unlimited, const Vec3<Scalar>& error, Scalar dt,
+                      KanayamaOutput<Scalar>& out) noexcept {
     out.error = error;
     out.unlimited = unlimited;
+    Status status = Status::ok;
     Vec2<Scalar> c = out.unlimited;
     const Vec2<Scalar> max_speed(limits_.v_max, limits_.omega_max);
     const Vec2<Scalar> max_step(limits_.accel_max * dt, limits_.alpha_max * dt);
@@ -259,26 +302,9 @@ class KanayamaController {
     out.command = c;
     last_ = c;
     rate_ = out.command_rate;
-    resting_ = rest_now;
-    arrived_ = arrived_now;
-    direction_ = direction_now;
     return status;
   }
 
-  /// The limits it was built with.
-  const VelocityLimits<Scalar>& limits() const noexcept { return limits_; }
-  /// The posture law's gains and goal tolerance.
-  const PostureGains<Scalar>& posture_gains() const noexcept { return posture_; }
-  /// The last command [v_c, ω_c], from which the acceleration limit works.
-  const Vec2<Scalar>& last_command() const noexcept { return last_; }
-  /// [v̇_c, ω̇_c] of the last step (what the jerk limit works from).
-  const Vec2<Scalar>& last_command_rate() const noexcept { return rate_; }
-  /// While the reference rests: the posture law's direction (+1 forwards, −1 backwards), else 0.
-  Scalar posture_direction() const noexcept { return resting_ ? direction_ : Scalar(0); }
-  /// While the reference rests: whether the goal tolerance has been reached.
-  bool arrived() const noexcept { return arrived_; }
-
- private:
   Status hold(KanayamaOutput<Scalar>& out, Status s) noexcept {
     out.command = last_;
     out.command_rate.setZero();

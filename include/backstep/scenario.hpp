@@ -12,9 +12,12 @@
 #include "backstep/computed_torque.hpp"
 #include "backstep/controller.hpp"
 #include "backstep/direct_model.hpp"
+#include "backstep/external_command.hpp"
 #include "backstep/identification.hpp"
 #include "backstep/latency_compensation.hpp"
+#include "backstep/nmpc_settings.hpp"
 #include "backstep/pose_filter.hpp"
+#include "backstep/pure_pursuit.hpp"
 #include "backstep/sigmoid_net_text.hpp"
 #include "backstep/simulation.hpp"
 #include "backstep/trajectory.hpp"
@@ -74,6 +77,8 @@ struct ControllerConfig {
   ComputedTorqueLoop<double> computed_torque;       ///< K₄ and nominal friction of computed-torque
   NnComputedTorqueLoop<double> nn_computed_torque;  ///< network, tuning law and K_w of nn-computed-torque
   LatencyCompensation<double> latency_compensation;  ///< predict the pose over the measurement delay (any type)
+  PurePursuitParams<double> pure_pursuit;           ///< the law of pure-pursuit (limits and wheel PD: backstepping's)
+  NmpcSettings nmpc;                                ///< horizon, weights and solver of the Python NMPC
   PoseFilterParams<double> pose_filter;              ///< complementary filter of the measured pose (any type)
   double watchdog_timeout = std::numeric_limits<double>::infinity();  ///< [s] brake after this long without a valid measurement
 };
@@ -81,7 +86,16 @@ struct ControllerConfig {
 /// The controller names the library knows, for help texts and errors.
 inline const std::vector<std::string>& controller_types() {
   static const std::vector<std::string> names = {"fixed", "adaptive-exact", "adaptive-nn", "computed-torque",
-                                                 "nn-computed-torque"};
+                                                 "nn-computed-torque", "pure-pursuit"};
+  return names;
+}
+
+/// Controllers whose kinematic command comes from outside the C++ step:
+/// make_controller builds their wheel loop (ExternalCommandController), a
+/// driver sets the command every period. "nmpc" is driven by the Python
+/// package (backstep.simulate(..., "nmpc")); the CLI cannot run it.
+inline const std::vector<std::string>& external_command_types() {
+  static const std::vector<std::string> names = {"nmpc"};
   return names;
 }
 
@@ -324,6 +338,8 @@ template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s, const std::string& t);
 }  // namespace detail
 
+/// make_controller without the watchdog: the controller `type` names, with
+/// its pose filter and latency compensation when configured.
 template <class Scalar>
 std::unique_ptr<Controller<Scalar>> make_compensated_controller(const ScenarioConfig& s, const std::string& type);
 
@@ -384,11 +400,25 @@ std::unique_ptr<Controller<Scalar>> make_bare_controller(const ScenarioConfig& s
   if (t == "nn-computed-torque")
     return std::make_unique<NnComputedTorqueController<Scalar>>(NnComputedTorqueParams<Scalar>::from(
         backstepping_params<Scalar>(s), s.controller.nn_computed_torque.template cast<Scalar>()));
+  if (t == "pure-pursuit")
+    return std::make_unique<PurePursuitController<Scalar>>(
+        s.controller.pure_pursuit.template cast<Scalar>(), backstepping_params<Scalar>(s),
+        std::shared_ptr<const Trajectory<Scalar>>(make_trajectory<Scalar>(s.trajectory)));
+  if (t == "nmpc") return std::make_unique<ExternalCommandController<Scalar>>(backstepping_params<Scalar>(s), "nmpc");
   std::string known;
   for (const auto& n : controller_types()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("controller.type = " + t + ": expected one of " + known);
 }
 }  // namespace detail
+
+/// The ExternalCommandController in `c` (itself, or inside any wrapper:
+/// the pose filter, the latency compensation); nullptr if there is none.
+template <class Scalar>
+ExternalCommandController<Scalar>* external_command_of(Controller<Scalar>& c) noexcept {
+  if (auto* e = dynamic_cast<ExternalCommandController<Scalar>*>(&c)) return e;
+  if (auto* w = dynamic_cast<ControllerWrapper<Scalar>*>(&c)) return external_command_of(w->inner());
+  return nullptr;
+}
 
 /// The paper's four scenarios with the library's defaults ("linear",
 /// "sinusoidal", "rectangular", "circular"), plant = nominal model, and

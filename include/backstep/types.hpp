@@ -51,10 +51,11 @@ enum class Status : std::uint16_t {
   gains_clipped = 1u << 2,     ///< gain projection hit K_min or K_max
   traction_limited = 1u << 3,  ///< the summed torque (or v̇_c) was clipped to the traction and tipping limits
   watchdog_braking = 1u << 4,  ///< no valid measurement for controller.watchdog.timeout: braking to rest open loop
-  watchdog_holding = 1u << 5,  ///< the same, and the brake has brought the estimate to rest: zero wheel speed held
+  command_held = 1u << 5,      ///< the last command was held: its planner (the NMPC) failed or ran out of iterations
   fault_invalid_input = 1u << 6,  ///< NaN/Inf in a measurement, reference or parameter
   fault_invalid_dt = 1u << 7,     ///< dt was zero, negative or not finite
-  posture = 1u << 8,              ///< the reference is at rest: the posture-stabilising law ran (kanayama.hpp)
+  watchdog_holding = 1u << 8,     ///< the watchdog's brake has brought the estimate to rest: zero wheel speed held
+  posture = 1u << 9,              ///< the reference is at rest: the posture-stabilising law ran (kanayama.hpp)
 };
 
 /// The union of two sets of status flags.
@@ -169,12 +170,13 @@ inline ParamError check_nonnegative(const char* key, Scalar v) noexcept {
   return (std::isfinite(v) && v >= Scalar(0)) ? ParamError{}
                                               : ParamError{key, double(v), "a finite value >= 0"};
 }
-/// An error naming key unless v is finite.
+/// An error naming key unless v is finite and not zero.
 template <class Scalar>
 inline ParamError check_nonzero(const char* key, Scalar v) noexcept {
   return (std::isfinite(v) && v != Scalar(0)) ? ParamError{}
                                               : ParamError{key, double(v), "a finite value != 0 (negative: backwards)"};
 }
+/// An error naming key unless v is finite.
 template <class Scalar>
 inline ParamError check_finite(const char* key, Scalar v) noexcept {
   return std::isfinite(v) ? ParamError{} : ParamError{key, double(v), "a finite number"};

@@ -23,6 +23,8 @@
 
 namespace backstep {
 
+/// What the watchdog needs (config: controller.watchdog.timeout; the rest
+/// from the scenario's limits, robot and wheel loop).
 template <class Scalar>
 struct WatchdogParams {
   Scalar timeout = std::numeric_limits<Scalar>::infinity();  ///< [s] without a valid measurement; .inf = off
@@ -46,14 +48,16 @@ struct WatchdogParams {
 
 /// Any controller, with the brake of the file comment around it.
 template <class Scalar>
-class WatchdogController final : public Controller<Scalar> {
+class WatchdogController final : public ControllerWrapper<Scalar> {
+  using ControllerWrapper<Scalar>::inner_;
+
  public:
   /// What the watchdog does: pass through, brake open loop, or hold at rest.
   enum class Mode : std::uint8_t { tracking, braking, holding };
 
   /// Validates (throws InvalidParameter) and evaluates the nominal M̄, N, F̄, B̄⁻¹ once.
   WatchdogController(std::unique_ptr<Controller<Scalar>> inner, const WatchdogParams<Scalar>& p)
-      : inner_(std::move(inner)), p_((throw_if_invalid(p.validate()), p)) {
+      : ControllerWrapper<Scalar>(std::move(inner)), p_((throw_if_invalid(p.validate()), p)) {
     const ReducedDynamics<Scalar> model(p.model, WheelFriction<Scalar>{});
     M_ = model.mass_matrix();
     N_ = model.coriolis_factor();
@@ -88,19 +92,12 @@ class WatchdogController final : public Controller<Scalar> {
     since_valid_ = Scalar(0);
     estimate_ = all_finite(measured) ? Vec2<Scalar>(measured.template tail<2>()) : Vec2<Scalar>::Zero();
   }
-  /// The wrapped controller's name.
-  const char* name() const noexcept override { return inner_->name(); }
-
   /// The current mode.
   Mode mode() const noexcept { return mode_; }
   /// The velocity estimate [v̂, ω̂] the brake works from.
   const Vec2<Scalar>& estimate() const noexcept { return estimate_; }
   /// The parameters it was built with.
   const WatchdogParams<Scalar>& params() const noexcept { return p_; }
-  /// The wrapped controller.
-  const Controller<Scalar>& inner() const noexcept { return *inner_; }
-  /// The wrapped controller.
-  Controller<Scalar>& inner() noexcept { return *inner_; }
 
  private:
   // A period without a usable measurement; `faulted` is the wrapped controller's status.
@@ -129,7 +126,6 @@ class WatchdogController final : public Controller<Scalar> {
     return saturated ? Status::watchdog_braking | Status::torque_saturated : Status::watchdog_braking;
   }
 
-  std::unique_ptr<Controller<Scalar>> inner_;
   WatchdogParams<Scalar> p_;
   Mat2<Scalar> M_, N_, F_, B_inv_;
   Mode mode_ = Mode::tracking;

@@ -139,10 +139,11 @@ def test_the_cli_prints_one_error_line_and_exits_2(tmp_path, scenarios):
     assert not (tmp_path / "out").exists()
 
 
-def test_the_default_study_is_a_valid_sweep_of_about_ten_thousand_runs(repo):
+def test_the_default_study_is_a_valid_sweep_of_about_twelve_thousand_runs(repo):
     plan = make_plan(load_sweep(repo / "config" / "sweeps" / "robustness.yaml"))
-    assert 9_500 <= plan.runs <= 10_500
-    assert {c.type for c in plan.spec.controllers} == set(backstep.controller_types())
+    assert 11_500 <= plan.runs <= 12_500
+    # 'all' is the core's controllers; the NMPC (planned in Python each period) is not swept.
+    assert {c.type for c in plan.spec.controllers} == set(backstep._core.controller_types())
     cats = {c.name for c in plan.spec.categories}
     assert {"initial_pose", "mass", "inertia", "wheel_radius", "half_track", "com_offset", "friction",
             "load_torque", "torque_step", "torque_noise", "sensor_noise", "delay", "dropout"} <= cats
@@ -187,3 +188,34 @@ def test_a_category_may_relax_the_criterion_and_only_its_runs_are_judged_by_it(t
     # ... fails where faults count and succeeds where they do not
     assert not rows["strict"]["success"] and not rows["strict"]["pass_faults"]
     assert rows["faults_allowed"]["success"] and rows["faults_allowed"]["pass_faults"]
+
+
+SIZED = """\
+seed: 2
+scenarios: {{circular: {scenarios}/circular.yaml}}
+controllers: [fixed, computed-torque]
+overrides: {{duration: 4.0}}
+categories:
+  mass:
+    parameters: {{scale: [1.0, 2.0]}}
+    overrides: {{plant.robot.chassis_mass: scale * plant.chassis_mass}}
+  torque_noise:
+    parameters: {{sigma: [0.5, 1.0]}}
+    overrides: {{plant.disturbance.noise: sigma}}
+"""
+
+
+@pytest.mark.skipif(not hasattr(backstep, "simulate_batch"),
+                    reason="the batched simulator (backstep.simulate_batch) is not in this build")
+def test_tasks_are_sized_by_the_path_that_computes_them(tmp_path, scenarios):
+    """The SIMD kernel's runs by its cost, the runs simulate_batch hands to the scalar core by the loop's."""
+    from backstep.sweep import kernel
+
+    plan = make_plan(load_sweep(write(tmp_path, SIZED.format(scenarios=scenarios))))
+    periods = plan.bases["circular"].periods
+    per_run = {(b.controller, b.category): b.estimated_seconds / len(b.runs) for b in plan.batches}
+    assert per_run[("fixed", "mass")] == kernel.estimated_seconds("fixed", periods, True)
+    assert per_run[("fixed", "torque_noise")] == kernel.estimated_seconds("fixed", periods, False)
+    for category in ("mass", "torque_noise"):
+        assert per_run[("computed-torque", category)] == kernel.estimated_seconds("computed-torque", periods, False)
+    assert kernel.estimated_seconds("fixed", periods, True) < kernel.estimated_seconds("fixed", periods, False) / 5
