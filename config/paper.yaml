@@ -25,6 +25,14 @@ gain_sets:
     controller.gains.k_y: 5
     controller.gains.k_theta: 2
 
+motions:                        # the motions a robot really makes (docs/theory.md section 6):
+  - motions/reverse_line.yaml   # every core controller on each, a table and the paths
+  - motions/reverse_circle.yaml
+  - motions/three_point_turn.yaml
+  - motions/stop_at_pose.yaml
+  - motions/stop_at_pose_reverse.yaml
+  - motions/blackout.yaml
+
 overrides: {}                   # applied to every run first, e.g. {duration: 5} for a quick look
 
 mujoco: true                    # every run again on MuJoCo beside the plant, when backstep.mujoco's

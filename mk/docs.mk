@@ -33,7 +33,7 @@ docs-cpp: docs-deps
 	@echo "docs: C++ reference in $(DOCS_OUT)/cpp/html/index.html"
 
 docs-python: python $(DOCS_PY_STAMP)
-	$(PY) -m sphinx -W --keep-going -q -b html -d $(DOCS_OUT)/.doctrees docs/python $(DOCS_OUT)/python
+	$(PY) -m sphinx -E -W --keep-going -q -b html -d $(DOCS_OUT)/.doctrees docs/python $(DOCS_OUT)/python
 	@echo "docs: Python reference in $(DOCS_OUT)/python/index.html"
 
 docs: docs-cpp docs-python

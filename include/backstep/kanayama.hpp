@@ -6,7 +6,7 @@
 //   v_c = v_r cos e_θ + K_x e_x
 //   ω_c = ω_r + v_r K_y e_y + |v_r| K_θ sin e_θ
 //
-// |v_r| in the heading term is the reverse form (MATH.md "Reversing"): with
+// |v_r| in the heading term is the reverse form (docs/theory.md section 6.2): with
 // V = ½(e_x² + e_y²) + (1 − cos e_θ)/K_y the error dynamics give
 // V̇ = −K_x e_x² − (v_r K_θ/K_y) sin² e_θ for the paper's v_r K_θ sin e_θ,
 // which grows for v_r < 0; with |v_r| it is −K_x e_x² − (|v_r| K_θ/K_y)

@@ -73,7 +73,8 @@ def test_trajectories_sample():
     r = circle.sample(0.0)
     np.testing.assert_allclose(r.pose, [0.0, -1.5, 0.0], atol=1e-15)
     assert r.v == pytest.approx(0.5) and r.omega == pytest.approx(0.5 / 1.5)
-    assert set(r.to_dict()) == {"pose", "v", "omega", "v_dot", "omega_dot"}
+    assert set(r.to_dict()) == {"pose", "v", "omega", "v_dot", "omega_dot", "at_rest"}
+    assert r.at_rest is False
     line = backstep.LinearTrajectory(start=[0, 0], heading=0.0, speed=1.0)
     np.testing.assert_allclose(line.sample(2.0).pose, [2.0, 0.0, 0.0])
     sine = backstep.SinusoidalTrajectory()

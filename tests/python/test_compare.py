@@ -133,3 +133,33 @@ def test_report_html_adds_a_page_and_changes_nothing_else(tmp_path, scenarios, c
     assert main(["compare", str(cfg), "--out", str(missing), "--jobs", "1"]) == 0
     assert "report.html skipped: plotly is not installed (pip install 'backstep[report]')" in capsys.readouterr().out
     assert set(files(missing)) == set(b)
+
+
+def test_motions_section_from_the_runs(tmp_path, repo):
+    """The motions section runs the core's controllers (the NMPC, planned in Python, is left out),
+    and its converged column is the 1 cm / 1 degree test of the final true pose."""
+    from backstep.report_motions import final_pose_error, motion_runs, motions_section
+
+    path = str(repo / "config" / "motions" / "stop_at_pose.yaml")
+    runs = motion_runs([path], ["fixed", "pure-pursuit", "nmpc"], [], str(tmp_path), figures=True, echo=lambda s: None)
+    assert [r["controller"] for r in runs[0]["runs"]] == ["fixed", "pure-pursuit"]
+    fixed, pursuit = runs[0]["runs"]
+    assert fixed["converged"] and fixed["final_position_m"] < 0.01 and fixed["final_heading_deg"] < 1
+    assert not pursuit["converged"]  # it stops within its goal tolerance, not at the goal heading
+    assert (tmp_path / runs[0]["figure"]).stat().st_size > 10_000
+    text = "\n".join(motions_section({"motions": runs}))
+    assert "| `stop_at_pose` | fixed | yes |" in text and "| `stop_at_pose` | pure-pursuit | no |" in text
+    assert motions_section({}) == []
+    log = {"x": [0.0], "y": [0.0], "theta": [3.1], "x_r": [0.003], "y_r": [0.004], "theta_r": [-3.1]}
+    err = final_pose_error(log)
+    assert err["position_m"] == pytest.approx(0.005) and err["heading_deg"] == pytest.approx(360 - 2 * 177.6169, abs=1e-3)
+
+
+def test_motions_entries_must_be_files(tmp_path, scenarios):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\nmotions: [nowhere.yaml]\n")
+    with pytest.raises(backstep.ConfigError, match="motions: nowhere.yaml: no such file"):
+        load_comparison(str(bad))
+    bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\nmotions: 3\n")
+    with pytest.raises(backstep.ConfigError, match="motions: expected a list"):
+        load_comparison(str(bad))

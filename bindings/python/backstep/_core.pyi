@@ -9,10 +9,10 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'ExternalCommandController', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'MujocoConfig', 'NmpcSettings', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'PurePursuitController', 'PurePursuitParams', 'PursuitState', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'circle_segment_exit', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'curvature_regulated_speed', 'external_command_types', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'lookahead_distance', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'pure_pursuit_curvature', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
+__all__: list[str] = ['ActuatorParams', 'BacksteppingParams', 'BatchRuns', 'CircularTrajectory', 'ComputedTorqueLoop', 'ConfigError', 'ControlOutput', 'Controller', 'ControllerConfig', 'DirectModelParams', 'ExcitationParams', 'ExternalCommandController', 'Feedback', 'FierroLewisTuning', 'FixedGainController', 'GainTuner', 'GainTunerParams', 'GradientForm', 'KanayamaController', 'KanayamaGains', 'KanayamaOutput', 'KeyInfo', 'LatencyCompensation', 'LatencyPredictor', 'LimitedCommandSensitivity', 'LinearTrajectory', 'Metrics', 'MetricsAccumulator', 'Motion', 'MujocoConfig', 'NmpcSettings', 'NnComputedTorqueLoop', 'PhysicalLimits', 'Plant', 'PlantParams', 'PoseFilterParams', 'PostureGains', 'PurePursuitController', 'PurePursuitParams', 'PursuitState', 'RecordedRun', 'ReducedDynamics', 'ReferenceSample', 'RobotParams', 'ScenarioConfig', 'ScenarioRun', 'ScenarioRunFloat', 'SensorModel', 'SensorParams', 'SigmoidNet', 'SinusoidalTrajectory', 'Status', 'StepNormalisation', 'TorqueDisturbance', 'TorqueSumRange', 'TractionLimits', 'TrainOptions', 'Trajectory', 'TrajectoryConfig', 'VelocityLimits', 'WaypointTrajectory', 'WheelFriction', 'WheelGeometry', 'WheelPd', 'WheelPdOutput', 'WheelPdParams', 'backstepping_params', 'batch_clear_pretraining_cache', 'batch_kernel', 'batch_kernel_lanes', 'batch_pretraining_count', 'batch_scalar_reason', 'body_to_wheel', 'circle_segment_exit', 'command_gain_sensitivity', 'controller_types', 'cost_gradient', 'curvature_regulated_speed', 'external_command_types', 'format_key_table', 'integrate_arc', 'is_fault', 'kanayama_law', 'kanayama_lyapunov', 'kinematic_sensitivity', 'kinetic_energy', 'lagrange_acceleration', 'lagrange_constraint_forces', 'load_robot', 'load_scenario', 'load_scenario_string', 'log_column_names', 'log_column_units', 'log_columns', 'lookahead_distance', 'make_controller', 'make_trajectory', 'newton_euler_acceleration', 'newton_euler_solve', 'paper_scenario', 'paper_scenario_names', 'plant_params', 'polygon_waypoints', 'pose_rate', 'posture_law', 'pure_pursuit_curvature', 'run_batch', 'saturate_torque', 'scenario_keys', 'tracking_error', 'velocity_map', 'wheel_to_body', 'world_to_robot', 'wrap_angle']
 class Status(enum.IntFlag):
     """
-    What a real-time step reports, as bit flags (several may be set). A value at or above fault_invalid_input means the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
+    What a real-time step reports, as bit flags (several may be set). With fault_invalid_input or fault_invalid_dt set, the output is the safe fallback (zero torque), not a command. The log's `status` column holds these bits as a number: Status(int(x)).
     """
     command_held: typing.ClassVar[Status]
     command_limited: typing.ClassVar[Status]
@@ -20,8 +20,11 @@ class Status(enum.IntFlag):
     fault_invalid_input: typing.ClassVar[Status]
     gains_clipped: typing.ClassVar[Status]
     ok: typing.ClassVar[Status]
+    posture: typing.ClassVar[Status]
     torque_saturated: typing.ClassVar[Status]
     traction_limited: typing.ClassVar[Status]
+    watchdog_braking: typing.ClassVar[Status]
+    watchdog_holding: typing.ClassVar[Status]
     @classmethod
     def __new__(cls, value):
         ...
@@ -455,14 +458,22 @@ class ReferenceSample:
     """
     One sample of a reference: pose q_r, v_r, omega_r and their rates.
     """
-    def __init__(self, pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = [0.0, 0.0, 0.0], v: typing.SupportsFloat | typing.SupportsIndex = 0.0, omega: typing.SupportsFloat | typing.SupportsIndex = 0.0, v_dot: typing.SupportsFloat | typing.SupportsIndex = 0.0, omega_dot: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = [0.0, 0.0, 0.0], v: typing.SupportsFloat | typing.SupportsIndex = 0.0, omega: typing.SupportsFloat | typing.SupportsIndex = 0.0, v_dot: typing.SupportsFloat | typing.SupportsIndex = 0.0, omega_dot: typing.SupportsFloat | typing.SupportsIndex = 0.0, at_rest: bool = False) -> None:
         ...
     def __repr__(self) -> str:
         ...
     def to_dict(self) -> dict:
         """
-        {'pose': array, 'v': ..., 'omega': ..., 'v_dot': ..., 'omega_dot': ...}
+        {'pose': array, 'v': ..., 'omega': ..., 'v_dot': ..., 'omega_dot': ..., 'at_rest': ...}
         """
+    @property
+    def at_rest(self) -> bool:
+        """
+        the reference holds this pose (end of a path, a stop): the posture law runs
+        """
+    @at_rest.setter
+    def at_rest(self, arg0: bool) -> None:
+        ...
     @property
     def omega(self) -> float:
         """
@@ -513,7 +524,7 @@ class Trajectory:
         """
 class LinearTrajectory(Trajectory):
     """
-    Straight line at constant speed.
+    Straight line at constant speed (negative: backwards, facing heading).
     """
     def __init__(self, start: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.0, 0.0], heading: typing.SupportsFloat | typing.SupportsIndex = 0.7853981633974483, speed: typing.SupportsFloat | typing.SupportsIndex = 0.5) -> None:
         ...
@@ -525,7 +536,7 @@ class SinusoidalTrajectory(Trajectory):
         ...
 class CircularTrajectory(Trajectory):
     """
-    Circle about a centre at constant speed (direction +1: CCW).
+    Circle about a centre at constant speed (direction +1: CCW; negative speed: driven backwards).
     """
     def __init__(self, centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.0, 0.0], radius: typing.SupportsFloat | typing.SupportsIndex = 1.5, speed: typing.SupportsFloat | typing.SupportsIndex = 0.5, start_angle: typing.SupportsFloat | typing.SupportsIndex = -1.5707963267948966, direction: typing.SupportsInt | typing.SupportsIndex = 1) -> None:
         ...
@@ -547,14 +558,23 @@ class WaypointTrajectory(Trajectory):
         """
         The paper's rectangle (any polygon): corners visited in order at constant speed from t = 0.
         """
-    def __init__(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 3]"], interpolation: WaypointTrajectory.Interpolation = ...) -> None:
+    def __init__(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 3]"], interpolation: WaypointTrajectory.Interpolation = ..., motion: Motion = ...) -> None:
         """
         points: an N x 3 array of [t, x, y] rows, t strictly increasing.
+        """
+    def reversed(self, segment: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        """
+        Whether segment i (waypoint i to i + 1) is driven backwards.
         """
     @property
     def end_time(self) -> float:
         """
         The last waypoint's time [s].
+        """
+    @property
+    def motion(self) -> Motion:
+        """
+        Motion: which way the robot faces
         """
     @property
     def points(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 3]"]:
@@ -566,6 +586,16 @@ class WaypointTrajectory(Trajectory):
         """
         The first waypoint's time [s].
         """
+class Motion(enum.Enum):
+    """
+    Which way the robot faces along waypoints: forward, reverse, or autodetect (backwards between cusps; trajectory.motion: auto).
+    """
+    autodetect: typing.ClassVar[Motion]
+    forward: typing.ClassVar[Motion]
+    reverse: typing.ClassVar[Motion]
+    @classmethod
+    def __new__(cls, value):
+        ...
 class KanayamaGains:
     """
     Kanayama's gains K_x [1/s], K_y [1/m^2], K_theta [1/m].
@@ -615,7 +645,7 @@ class VelocityLimits:
     """
     Limits on the commanded body velocity (math.inf disables one).
     """
-    def __init__(self, v_max: typing.SupportsFloat | typing.SupportsIndex = 1.5, omega_max: typing.SupportsFloat | typing.SupportsIndex = 4.0, accel_max: typing.SupportsFloat | typing.SupportsIndex = 5.0, alpha_max: typing.SupportsFloat | typing.SupportsIndex = 30.0) -> None:
+    def __init__(self, v_max: typing.SupportsFloat | typing.SupportsIndex = 1.5, omega_max: typing.SupportsFloat | typing.SupportsIndex = 4.0, accel_max: typing.SupportsFloat | typing.SupportsIndex = 5.0, alpha_max: typing.SupportsFloat | typing.SupportsIndex = 30.0, jerk_max: typing.SupportsFloat | typing.SupportsIndex = ..., angular_jerk_max: typing.SupportsFloat | typing.SupportsIndex = ...) -> None:
         ...
     def validate(self) -> None:
         """
@@ -638,6 +668,22 @@ class VelocityLimits:
     def alpha_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def angular_jerk_max(self) -> float:
+        """
+        |d2omega_c/dt2| [rad/s^3] (math.inf: none)
+        """
+    @angular_jerk_max.setter
+    def angular_jerk_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def jerk_max(self) -> float:
+        """
+        |d2v_c/dt2| [m/s^3] (math.inf: none)
+        """
+    @jerk_max.setter
+    def jerk_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def omega_max(self) -> float:
         """
         |omega_c| [rad/s]
@@ -652,6 +698,56 @@ class VelocityLimits:
         """
     @v_max.setter
     def v_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PostureGains:
+    """
+    The posture law while the reference is at rest (Aicardi et al. 1995; controller.posture).
+    """
+    def __init__(self, k_rho: typing.SupportsFloat | typing.SupportsIndex = 1.0, k_alpha: typing.SupportsFloat | typing.SupportsIndex = 3.0, k_psi: typing.SupportsFloat | typing.SupportsIndex = 2.0, position_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.003, heading_tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.005) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError (naming the key, the value and what was expected) if a parameter is out of range.
+        """
+    @property
+    def heading_tolerance(self) -> float:
+        """
+        [rad]
+        """
+    @heading_tolerance.setter
+    def heading_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_alpha(self) -> float:
+        """
+        [1/s]
+        """
+    @k_alpha.setter
+    def k_alpha(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_psi(self) -> float:
+        """
+        h [-], weight of the approach direction psi
+        """
+    @k_psi.setter
+    def k_psi(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_rho(self) -> float:
+        """
+        [1/s]: v_c = k_rho rho cos alpha
+        """
+    @k_rho.setter
+    def k_rho(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position_tolerance(self) -> float:
+        """
+        [m]
+        """
+    @position_tolerance.setter
+    def position_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class KanayamaOutput:
     """
@@ -686,7 +782,7 @@ class KanayamaController:
     """
     Kanayama's back-stepping kinematic controller with velocity limits.
     """
-    def __init__(self, limits: VelocityLimits = ...) -> None:
+    def __init__(self, limits: VelocityLimits = ..., posture: PostureGains = ...) -> None:
         ...
     def reset(self, last_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.0, 0.0]) -> None:
         """
@@ -1038,7 +1134,7 @@ class BacksteppingParams:
     """
     Gains, limits, wheel PD and nominal geometry of a back-stepping controller.
     """
-    def __init__(self, gains: KanayamaGains = ..., limits: VelocityLimits = ..., wheel_pd: WheelPdParams = ..., geometry: WheelGeometry = ..., physical: PhysicalLimits = ...) -> None:
+    def __init__(self, gains: KanayamaGains = ..., limits: VelocityLimits = ..., wheel_pd: WheelPdParams = ..., geometry: WheelGeometry = ..., physical: PhysicalLimits = ..., posture: PostureGains = ...) -> None:
         ...
     def validate(self) -> None:
         """
@@ -1075,6 +1171,14 @@ class BacksteppingParams:
         """
     @physical.setter
     def physical(self, arg0: PhysicalLimits) -> None:
+        ...
+    @property
+    def posture(self) -> PostureGains:
+        """
+        PostureGains: the law while the reference is at rest
+        """
+    @posture.setter
+    def posture(self, arg0: PostureGains) -> None:
         ...
     @property
     def wheel_pd(self) -> WheelPdParams:
@@ -1566,6 +1670,14 @@ class TrajectoryConfig:
     def interpolation(self, arg0: WaypointTrajectory.Interpolation) -> None:
         ...
     @property
+    def motion(self) -> Motion:
+        """
+        Motion (waypoints): forward, reverse or autodetect
+        """
+    @motion.setter
+    def motion(self, arg0: Motion) -> None:
+        ...
+    @property
     def radius(self) -> float:
         """
         [m] (circular)
@@ -1730,6 +1842,14 @@ class ControllerConfig:
         """
     @type.setter
     def type(self, arg0: str) -> None:
+        ...
+    @property
+    def watchdog_timeout(self) -> float:
+        """
+        [s] without a valid measurement before braking to rest (controller.watchdog.timeout; inf: off)
+        """
+    @watchdog_timeout.setter
+    def watchdog_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class ComputedTorqueLoop:
     """
@@ -3152,6 +3272,10 @@ def polygon_waypoints(corners: typing.Annotated[numpy.typing.ArrayLike, numpy.fl
 def pose_rate(pose: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], body_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
     """
     World-frame pose rate q_dot = S(theta) [v, omega].
+    """
+def posture_law(error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], direction: typing.SupportsFloat | typing.SupportsIndex, gains: PostureGains) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    The posture law: [v_c, omega_c] towards the pose e_p describes (direction +1 forwards, -1 backwards).
     """
 def pure_pursuit_curvature(carrot: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> float:
     """

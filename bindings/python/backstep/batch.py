@@ -62,12 +62,12 @@ def simulate_batch(scenarios, controller: Optional[str] = None, *, overrides: Op
                    logs: bool = False) -> BatchResult:
     """Run many scenarios in one call of the C++ core.
 
-    scenarios:  a list of scenarios (each a YAML path, a dict or a ScenarioConfig, as simulate() takes),
-                or, with ``overrides``, one base scenario
-    controller: one of ``backstep.controller_types()`` for every run; None runs each scenario's own
-    overrides:  with one base scenario: a list of override sets (each like simulate()'s overrides),
-                one run each
-    logs:       keep every run's log (``result.logs``); metrics only otherwise
+    - ``scenarios``: a list of scenarios (each a YAML path, a dict or a ScenarioConfig, as simulate()
+      takes), or, with ``overrides``, one base scenario;
+    - ``controller``: one of ``backstep.controller_types()`` for every run; None runs each scenario's own;
+    - ``overrides``: with one base scenario, a list of override sets (each like simulate()'s
+      overrides), one run each;
+    - ``logs``: keep every run's log (``result.logs``); metrics only otherwise.
 
     Raises backstep.ConfigError for a bad file, key or value, ValueError for an unknown controller,
     a controller driven from Python (``external_command_types()``: nmpc, whose planner runs in

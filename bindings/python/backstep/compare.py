@@ -55,6 +55,7 @@ class ComparisonConfig:
     gain_sets: Dict[str, List[str]]  # name -> override strings
     overrides: List[str] = field(default_factory=list)  # applied to every run, before the gain set's
     mujoco: bool = False  # also every run on MuJoCo (backstep.mujoco), when it is installed
+    motions: List[str] = field(default_factory=list)  # scenario files of the motions section (absolute)
 
 
 def _fail(path: str, message: str) -> NoReturn:
@@ -76,7 +77,7 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
         _fail(path, f"not valid YAML: {str(e).splitlines()[0]}")
     if not isinstance(data, Mapping):
         _fail(path, "expected a map with scenarios:, controllers: and gain_sets:")
-    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides", "mujoco"}
+    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides", "mujoco", "motions"}
     unknown = sorted(set(data) - known)
     if unknown:
         _fail(path, f"unknown key {unknown[0]!r}; expected one of {', '.join(sorted(known))}")
@@ -94,6 +95,15 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
             scenarios.append(Scenario(full, s, extra))
     if not scenarios:
         _fail(path, "scenarios: at least one scenario file is needed")
+    motions = data.get("motions") or []
+    if not isinstance(motions, list) or not all(isinstance(s, str) for s in motions):
+        _fail(path, "motions: expected a list of scenario file paths (relative to the config)")
+    motion_paths: List[str] = []
+    for s in motions:
+        full = os.path.normpath(os.path.join(base, s))
+        if not os.path.isfile(full):
+            _fail(path, f"motions: {s}: no such file (looked for {full})")
+        motion_paths.append(full)
 
     from . import controller_types
 
@@ -128,7 +138,7 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
     if not isinstance(data.get("mujoco", False), bool):
         _fail(path, "mujoco: expected true or false")
     return ComparisonConfig(os.path.abspath(path), str(title), scenarios, controllers, gain_sets, overrides,
-                            data.get("mujoco", False))
+                            data.get("mujoco", False), motion_paths)
 
 
 @dataclass
@@ -347,6 +357,10 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
         fig = summary_bar_figure(_iae_values(summary), config.controllers)
         fig.savefig(os.path.join(out_dir, "summary_iae.png"), dpi=DPI)
         summary["summary_figure"] = "summary_iae.png"
+    if config.motions:
+        from .report_motions import motion_runs
+
+        summary["motions"] = motion_runs(config.motions, config.controllers, config.overrides, out_dir, figures, echo)
     if config.mujoco:
         summary["mujoco"] = _engine_runs(config, out_dir, jobs, echo)
     summary["seconds"] = time.perf_counter() - t0

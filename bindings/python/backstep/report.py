@@ -439,6 +439,9 @@ def render_report(summary: Dict[str, Any]) -> str:
     from .report_peers import peer_section
 
     lines += peer_section(summary)
+    from .report_motions import motions_section
+
+    lines += motions_section(summary)
 
     for sc in ix.scenarios:
         lines.append(f"## Scenario `{sc}`" + (" (beyond the paper)" if sc in ix.extra else ""))

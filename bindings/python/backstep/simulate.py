@@ -192,11 +192,11 @@ class SimulationResult:
              save: Optional[Union[str, "os.PathLike[str]"]] = None, subtitle: Optional[str] = None) -> Any:
         """The paper's figures of this run (:mod:`backstep.figures`), as matplotlib Figures.
 
-        which:    one of ``backstep.figures.FIGURE_NAMES`` ("path", "states", "errors", "velocities",
-                  "velocity_errors", "torques", "gains"): that Figure; None (default): all seven,
-                  a dict name -> Figure
-        others:   more results (e.g. other controllers on the same scenario) drawn in the same axes
-        save:     a directory: also write the figures there as PNG (``fig1_path.png``, ...)
+        - ``which``: one of ``backstep.figures.FIGURE_NAMES`` ("path", "states", "errors", "velocities",
+          "velocity_errors", "torques", "gains"): that Figure; None (default): all seven, a dict
+          name -> Figure;
+        - ``others``: more results (e.g. other controllers on the same scenario) drawn in the same axes;
+        - ``save``: a directory: also write the figures there as PNG (``fig1_path.png``, ...).
         """
         from .figures import plot_results
 
@@ -223,11 +223,12 @@ def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overri
              scalar: str = "double") -> SimulationResult:
     """Run one scenario with one controller in the C++ core.
 
-    scenario:   a YAML path, a dict (validated by the C++ loader) or a ScenarioConfig
-    controller: one of ``backstep.controller_types()``; None runs the scenario's own controller.type;
-                "nmpc" runs the CasADi NMPC of backstep.nmpc in Python, driving the same C++ plant
-    overrides:  like the CLI's ``--set``: ``{"controller.gains.k_y": 5}`` or ``["controller.gains.k_y=5"]``
-    scalar:     "double" (default) or "float" (the core in single precision)
+    - ``scenario``: a YAML path, a dict (validated by the C++ loader) or a ScenarioConfig;
+    - ``controller``: one of ``backstep.controller_types()``; None runs the scenario's own
+      controller.type; "nmpc" runs the CasADi NMPC of backstep.nmpc in Python, driving the same C++ plant;
+    - ``overrides``: like the CLI's ``--set``: ``{"controller.gains.k_y": 5}`` or
+      ``["controller.gains.k_y=5"]``;
+    - ``scalar``: "double" (default) or "float" (the core in single precision).
 
     Raises backstep.ConfigError for a bad file, YAML, key or value, and
     ValueError for an unknown controller or a parameter the core rejects.
