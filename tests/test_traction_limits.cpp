@@ -95,10 +95,38 @@ TEST(TractionLimits, ClippingKeepsTheRatio) {
   EXPECT_FALSE(limited);
 }
 
+// A turn on the spot asks for a torque difference with no sum: the sum's
+// range lets it through, each wheel's share of the traction does not.
+TEST(TractionLimits, EachWheelKeepsWithinItsShareOfTheTraction) {
+  const RobotParams<double> r;
+  const double m = r.total_mass(), mc = r.chassis_mass, d = r.com_offset, c = r.caster_offset;
+  // At rest: N_w = m g − m_c g d / c, half of it on each wheel.
+  const double by_hand = r.friction_coefficient * r.wheel_radius * (m * kG - mc * kG * d / c) / 2;
+  const TractionLimits<double> t(r);
+  EXPECT_NEAR(t.wheel_torque_limit(0.0, 0.0), by_hand, 1e-12);
+  EXPECT_NEAR(t.wheel_torque_limit(5.0, 0.0), by_hand, 1e-12);   // pushing loads the wheels: the rest's bound holds
+  EXPECT_LT(t.wheel_torque_limit(-5.0, 0.0), by_hand);           // braking unloads them
+  PhysicalLimits<double> p;
+  p.enabled = true;
+  PhysicalLimiter<double> limiter(p);
+  limiter.acceleration_range(0.0);
+  Status st = Status::ok;
+  const Vec2<double> turn = limiter.clip(Vec2<double>(2 * by_hand, -2 * by_hand), st);
+  EXPECT_TRUE(has(st, Status::traction_limited));
+  EXPECT_NEAR(turn[0], by_hand, 1e-12);
+  EXPECT_NEAR(turn[1], -by_hand, 1e-12);
+  const Vec2<double> curve = limiter.clip(Vec2<double>(3 * by_hand, by_hand), st);
+  EXPECT_NEAR(curve[0] / curve[1], 3, 1e-12);  // the curvature is kept
+  EXPECT_LE(std::max(std::abs(curve[0]), std::abs(curve[1])), t.wheel_torque_limit(curve.sum(), 0.0));
+  st = Status::ok;
+  EXPECT_EQ(limiter.clip(Vec2<double>(0.5, -0.5), st), Vec2<double>(0.5, -0.5));
+  EXPECT_EQ(st, Status::ok);
+}
+
 /// The lowest caster normal force over a run and the highest traction use
 /// |F| / (μ N_w), from the plant's own accelerations at each row.
 struct Support {
-  double min_caster = 1e300, max_traction_use = 0, iae = 0;
+  double min_caster = 1e300, max_traction_use = 0, max_wheel_use = 0, iae = 0;
   long faults = 0;
 };
 
@@ -114,7 +142,11 @@ Support run_supports(const ScenarioConfig& s, const std::string& controller) {
     const double v_dot = run.plant().derivative(row.t, x, tau)[3];
     const SupportForces<double> f = t.forces(tau.sum(), row.omega, v_dot);
     out.min_caster = std::min(out.min_caster, f.caster_normal);
-    out.max_traction_use = std::max(out.max_traction_use, std::abs(f.traction) / (s.plant.robot.friction_coefficient * f.wheel_normal));
+    const double mu = s.plant.robot.friction_coefficient;
+    out.max_traction_use = std::max(out.max_traction_use, std::abs(f.traction) / (mu * f.wheel_normal));
+    // Each wheel's torque against its half of the wheels' traction.
+    const double wheel_share = mu * s.plant.robot.wheel_radius * f.wheel_normal / 2;
+    out.max_wheel_use = std::max(out.max_wheel_use, tau.cwiseAbs().maxCoeff() / wheel_share);
   }
   out.iae = run.simulation().metrics().position_iae;
   return out;
@@ -135,6 +167,9 @@ TEST(TractionLimitsClosedLoop, PhysicalLimitsKeepEverySupportOnTheFloor) {
       // instants the limit was computed for; N_c is ≈ 40 N at rest).
       EXPECT_GE(limited.min_caster, -1e-6) << name << " " << controller;
       EXPECT_LE(limited.max_traction_use, 1 + 1e-9) << name << " " << controller;
+      EXPECT_LE(limited.max_wheel_use, 1 + 1e-9) << name << " " << controller;
+      // The rectangle's corners ask one wheel for more than its traction.
+      if (name == "rectangular") { EXPECT_GT(free.max_wheel_use, 1.0) << controller; }
       // And the robot still tracks: the cost in position IAE stays bounded.
       EXPECT_LT(limited.iae, 1.5 * free.iae) << name << " " << controller;
       std::printf("  [physical limits] %-12s %-19s min N_c %7.2f -> %6.2f N, IAE %.3f -> %.3f m s\n", name.c_str(),

@@ -26,7 +26,13 @@
 // interval [τ_lo, τ_hi] (default robot, ω = 0: −8.5 ≤ τ ≤ 8.3 N m; forward
 // the caster lifts at m_c g d, braking the unloaded wheels slip). Viscous
 // wheel friction is left out (the controller's nominal robot has none; it
-// only lowers |v̇|). Roll and lateral slip in turns are not bounded here.
+// only lowers |v̇|). A turn asks for a torque *difference*, which the sum
+// does not bound: each wheel also keeps its own torque within its share of
+// the traction, |τ_i| ≤ μ R N_w/2 (the wheels load equally; the roll's load
+// transfer in turns and lateral slip are not modelled), with N_w taken at
+// the smaller of the sum and 0, where it is least over every scaling of the
+// pair towards zero (N_w grows with τ). Without it the paper's rectangle
+// asks for 10 N m on one wheel at its corners where the floor gives 6.8.
 // Real-time safe except the constructor.
 #pragma once
 
@@ -111,6 +117,15 @@ class TractionLimits {
     return out;
   }
 
+  /// The largest |τ| on one wheel [N m] that its share of the traction
+  /// carries, μ R N_w/2, with N_w at the summed torque min(τ_sum, 0) and
+  /// turn rate ω (the file comment); 0 where the wheels would leave the floor.
+  Scalar wheel_torque_limit(Scalar torque_sum, Scalar omega) const noexcept {
+    const Scalar tau = std::min(torque_sum, Scalar(0));
+    const Scalar n_w = forces(tau, omega, forward_acceleration(tau, omega)).wheel_normal;
+    return r_.friction_coefficient * r_.wheel_radius * std::max(n_w, Scalar(0)) / Scalar(2);
+  }
+
   /// The robot whose limits these are.
   const RobotParams<Scalar>& robot() const noexcept { return r_; }
 
@@ -165,14 +180,24 @@ class PhysicalLimiter {
   Vec2<Scalar> acceleration_range(Scalar omega) noexcept {
     if (!enabled_) return Vec2<Scalar>(-std::numeric_limits<Scalar>::infinity(), std::numeric_limits<Scalar>::infinity());
     range_ = limits_.range(omega);
+    omega_ = omega;
     return Vec2<Scalar>(limits_.forward_acceleration(range_.lo, omega), limits_.forward_acceleration(range_.hi, omega));
   }
 
-  /// τ with its sum within the range of the last acceleration_range().
+  /// τ with its sum within the range of the last acceleration_range(), and
+  /// then each wheel within its traction (TractionLimits::wheel_torque_limit),
+  /// both wheels scaled by one factor so the curvature is kept.
   Vec2<Scalar> clip(const Vec2<Scalar>& tau, Status& status) const noexcept {
     if (!enabled_) return tau;
     bool limited = false;
-    const Vec2<Scalar> out = limit_torque_sum(tau, range_, &limited);
+    Vec2<Scalar> out = limit_torque_sum(tau, range_, &limited);
+    const Scalar wheel_max = limits_.wheel_torque_limit(out[0] + out[1], omega_);
+    const Scalar peak = std::max(std::abs(out[0]), std::abs(out[1]));
+    if (peak > wheel_max) {
+      out *= wheel_max / peak;
+      out = out.cwiseMax(-wheel_max).cwiseMin(wheel_max);  // the product may round one ulp above
+      limited = true;
+    }
     if (limited) status |= Status::traction_limited;
     return out;
   }
@@ -184,6 +209,7 @@ class PhysicalLimiter {
   bool enabled_;
   TractionLimits<Scalar> limits_;
   TorqueSumRange<Scalar> range_;
+  Scalar omega_ = Scalar(0);
 };
 
 }  // namespace backstep

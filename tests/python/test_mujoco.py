@@ -102,6 +102,35 @@ def test_physical_limits_keep_the_chassis_on_its_caster():
     assert abs(iae - iae_p) / iae_p < 0.02, (iae, iae_p)
 
 
+def test_physical_limits_turn_the_rectangle_corners_without_skidding():
+    # At the rectangle's corners the controllers ask one wheel for ~10 N m where the floor carries
+    # mu N R / 2 per wheel: the wheel skids and the engine run ends on its back. The physical limits bound
+    # each wheel's torque to its share of the traction (traction_limits.hpp), not only the summed torque:
+    # the corners then turn on the engine as on the plant.
+    path = SCENARIOS / "rectangular.yaml"
+    short = {"duration": 17.0}  # past the first corners, where every unlimited run diverged by 16.4 s
+    with pytest.raises(RuntimeError, match="diverged"):
+        bm.simulate(path, "fixed", short)
+    limits = {**short, "controller.limits.physical": True, "robot.friction_coefficient": 1.0}
+    held = bm.simulate(path, "fixed", limits)
+    assert held.faults == 0 and _max_slip(held) < 0.05
+    iae, iae_p = held.metrics["position_iae_m_s"], backstep.simulate(path, "fixed", limits).metrics["position_iae_m_s"]
+    assert abs(iae - iae_p) / iae_p < 0.02, (iae, iae_p)
+
+
+def test_the_nmpc_plans_against_the_engine_as_on_the_plant():
+    # The NMPC plans in Python every period (backstep.nmpc): the engine loop asks its planner with the
+    # engine's state, as backstep.simulate does with the plant's; the two runs agree.
+    path = SCENARIOS / "circular.yaml"
+    short = {"duration": 3.0}
+    engine = bm.simulate(path, "nmpc", short)
+    plant = backstep.simulate(path, "nmpc", short)
+    assert engine.solver["solves"] == plant.solver["solves"] > 0 and engine.solver["failures"] == 0
+    assert np.abs(engine.log["tau_r"]).max() > 0.5  # it drives, not a zero command
+    iae, iae_p = engine.metrics["position_iae_m_s"], plant.metrics["position_iae_m_s"]
+    assert abs(iae - iae_p) / iae_p < 0.02, (iae, iae_p)
+
+
 def test_a_slippery_floor_holds_with_the_wheel_torque_below_its_traction():
     # mu = 0.3: the start's torques skid the wheels (the planar model's no-slip is untrue), but with each
     # wheel's torque below its traction mu N R the robot still reaches the circle.

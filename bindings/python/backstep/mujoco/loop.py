@@ -96,6 +96,7 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     trajectory = _core.make_trajectory(cfg.trajectory)
     ctrl = _core.make_controller(cfg, controller or "")
     _check_supported(cfg)
+    planner = _planner(cfg, ctrl, trajectory)
     disturbance = cfg.plant.disturbance
     disturbed = bool(disturbance.active()) if hasattr(disturbance, "active") else True
     periods = cfg.periods()
@@ -105,10 +106,47 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     ctrl.reset(state)
     with _engine_warnings() as messages:
         faults = _loop(robot, ctrl, trajectory, disturbance if disturbed else None, periods, T, n, log, extra,
-                       messages)
+                       messages, planner)
     run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
                             engine=engine_name())
-    return SimulationResult(run)
+    result = SimulationResult(run)
+    if planner is not None:
+        from ..nmpc import _summary
+
+        result.solver = _summary(planner.driver.plans, planner.driver.held_periods)
+        result.solve_seconds = np.array([p.seconds for p in planner.driver.plans])
+    return result
+
+
+class _Planner:
+    """A controller planned in Python (the NMPC): its driver asked each period with the reference and the
+    engine's state, as backstep.simulate's ScenarioRun.drive asks it on the plant."""
+
+    def __init__(self, cfg: _core.ScenarioConfig, ctrl: _core.ExternalCommandController, trajectory) -> None:
+        from ..nmpc import NmpcSolver, _Driver
+
+        if not hasattr(ctrl, "set_command"):
+            raise ValueError(f"{cfg.name}: nmpc wrapped in a pose filter, latency compensation or watchdog is not "
+                             "supported by the engine loop; run it on the plant with backstep.simulate")
+        self.ctrl, self.reference, self.time = ctrl, trajectory.sample, 0.0
+        settings = cfg.controller.nmpc
+        if settings.periods_per_solve(cfg.control_period) == 0:
+            raise ValueError(f"controller.nmpc.step = {settings.step:g}: expected a whole multiple of "
+                             f"simulation.control_period = {cfg.control_period:g}")
+        self.driver = _Driver(self, NmpcSolver(settings, cfg.controller.backstepping.limits))
+
+    def set_command(self, t: float, ref, state: np.ndarray) -> None:
+        self.time = t
+        command = self.driver.plan(ref, state)
+        if command is None:
+            self.ctrl.set_command(self.ctrl.command, held=True)
+        else:
+            self.ctrl.set_command(np.asarray(command, dtype=float))
+
+
+def _planner(cfg: _core.ScenarioConfig, ctrl, trajectory) -> Optional[_Planner]:
+    """The Python planner of an external-command controller (nmpc), or None for the core's own."""
+    return _Planner(cfg, ctrl, trajectory) if ctrl.name in _core.external_command_types() else None
 
 
 def _check_supported(cfg: _core.ScenarioConfig) -> None:
@@ -125,7 +163,7 @@ def _check_supported(cfg: _core.ScenarioConfig) -> None:
 
 
 def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: float, n: int, log: np.ndarray,
-          extra: np.ndarray, messages: Sequence[str]) -> int:
+          extra: np.ndarray, messages: Sequence[str], planner: Optional[_Planner] = None) -> int:
     """Fill log and extra; the number of faulted steps."""
     h = robot.timestep
     zero = np.zeros(2)
@@ -134,6 +172,8 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
     for k in range(periods):
         t = k * T
         ref = trajectory.sample(t)
+        if planner is not None and np.all(np.isfinite(state)):
+            planner.set_command(t, ref, state)
         out = ctrl.step(ref, state, T)
         torque = out.torque
         if _core.is_fault(out.status):

@@ -160,8 +160,9 @@ def demo_section(config: Any, out_dir: str, jobs: int = 2, echo: Callable[[str],
 
     t0 = time.perf_counter()
     os.makedirs(os.path.join(out_dir, "mujoco"), exist_ok=True)
+    controllers = config.controllers
     work = [(sc.path, c, config.overrides + ov, {}) for sc in config.scenarios
-            for ov in config.gain_sets.values() for c in config.controllers]
+            for ov in config.gain_sets.values() for c in controllers]
     gain_set_of = {tuple(config.overrides + ov): gs for gs, ov in config.gain_sets.items()}
     runs = _pool_map(engine_run, work, jobs)
     for r in runs:
@@ -174,12 +175,12 @@ def demo_section(config: Any, out_dir: str, jobs: int = 2, echo: Callable[[str],
         png = os.path.join("mujoco", f"overlay_{stem}.png")
         ov = config.overrides + first_ov
         try:
-            _overlay(sc.path, config.controllers[0], ov, os.path.join(out_dir, png))
+            _overlay(sc.path, controllers[0], ov, os.path.join(out_dir, png))
             figures[stem] = png
         except RuntimeError:  # diverged (the table says so): drawn again below the traction limit
             limit = round(0.75 * traction_torque(sc.path, ov), 2)
             try:
-                _overlay(sc.path, config.controllers[0], ov + [f"controller.wheel_pd.torque_max={limit!r}"],
+                _overlay(sc.path, controllers[0], ov + [f"controller.wheel_pd.torque_max={limit!r}"],
                          os.path.join(out_dir, png))
                 figures[f"{stem} with |τ| ≤ {limit:g} N m"] = png
             except RuntimeError:
@@ -187,7 +188,7 @@ def demo_section(config: Any, out_dir: str, jobs: int = 2, echo: Callable[[str],
     seconds = time.perf_counter() - t0
     echo(f"  mujoco: {len(runs)} runs on {engine_name()} beside the plant  {seconds:5.1f} s")
     return {"engine": engine_name(), "runs": runs, "limited": limited, "figures": figures,
-            "controller": config.controllers[0], "gain_set": first_gs, "seconds": seconds}
+            "controller": controllers[0], "gain_set": first_gs, "seconds": seconds}
 
 
 def _fmt(v: Optional[float], spec: str = ".4g") -> str:
