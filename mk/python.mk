@@ -35,9 +35,15 @@ $(PY_DEPS_STAMP): | $(PY)
 	$(PIP) install -q $(PY_RUNTIME_DEPS) $(PY_BUILD_DEPS)
 	@touch $@
 
+# The configuration library and the batch kernels are compiled as in $(BUILD)/,
+# so ccache gives build-python/ build/'s objects (a cold CI: ~100 CPU-s less)
+# if the two command lines hash alike: the same compiler name (CMake's default
+# c++, where scikit-build-core would take Python's g++) and a build directory
+# as deep as build/ (ccache's base_dir makes paths relative to it).
 $(PY_STAMP): $(PY_SOURCES) $(PY_DEPS_STAMP)
 	@echo "python: building and installing the backstep package into $(VENV)"
-	CMAKE_BUILD_PARALLEL_LEVEL=$(PY_JOBS) $(PIP) install -q --no-build-isolation --no-deps \
+	CXX=$${CXX:-c++} CMAKE_BUILD_PARALLEL_LEVEL=$(PY_JOBS) $(PIP) install -q --no-build-isolation --no-deps \
+	  --config-settings=build-dir=build-python \
 	  --config-settings=cmake.define.BACKSTEP_WERROR=$(WERROR) .
 	@touch $@
 
