@@ -25,10 +25,10 @@ SOAK_PERIODS ?= 10000000
 
 # -O1 -g1: the sanitizers' recommended optimisation, and line tables for their
 # reports; -O2 -g took 2.3x as long to build (165 s against 73 s for one unit).
-# Inlining Eigen's small functions (which -O1 leaves out of line) makes less
-# code to instrument: test_noise_robustness.cpp compiles in 53 CPU-s instead
-# of 55 (−O2: 78) and its AdaptedGains test runs in 36 s instead of 37.
-SAN_OPT ?= -O1 -finline-small-functions -finline-functions -g1 -DNDEBUG
+# Not -finline-small-functions -finline-functions: one test file compiled 4 %
+# faster with them, but the whole tree took 1.5x as long (the unity groups
+# 2x: scenario_run 260 s against 118) and the tests ran only 3 % faster.
+SAN_OPT ?= -O1 -g1 -DNDEBUG
 
 SAN_ENV := ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1 \
            UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
