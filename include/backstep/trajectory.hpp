@@ -6,10 +6,14 @@
 // v_r = |ṗ_r|, ω_r = (ẋ ÿ − ẏ ẍ)/(ẋ² + ẏ²) driving forwards; backwards
 // θ_r is the robot's heading, opposite to the direction of travel:
 // θ_r = atan2(ẏ_r, ẋ_r) + π, v_r = −|ṗ_r| (ω_r unchanged). Sampling is real-time safe;
-// constructing a waypoint trajectory allocates (configure time only).
+// constructing a WaypointTrajectory allocates (configure time only), a
+// FixedWaypointTrajectory (fixed capacity, for a firmware) does not.
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <cstddef>
+#include <initializer_list>
 #include <vector>
 
 #include "backstep/types.hpp"
@@ -168,64 +172,36 @@ enum class Motion : std::uint8_t {
   autodetect,
 };
 
+/// How waypoints are joined: straight segments or a C¹ cubic spline
+/// (WaypointTrajectory<S>::Interpolation and FixedWaypointTrajectory's are this type).
+enum class WaypointInterpolation { linear, cubic };
+
 /// Through timed waypoints, either piecewise linear (constant speed per
 /// segment, heading jumps at the corners, ω_r = 0: the paper's rectangle) or
 /// a C¹ cubic Hermite spline with Catmull–Rom tangents (analytic v_r, ω_r).
 /// Before the first and after the last time the reference rests at the end
 /// point with the heading it arrived with (at_rest, after the last; also
 /// between two waypoints at the same place, where the tangents are zero).
-template <class Scalar>
-class WaypointTrajectory final : public Trajectory<Scalar> {
+///
+/// The one implementation of the waypoint path, over its storage: `Points`,
+/// `Tangents` and `Flags` are sequences of Waypoint, Vec2 and unsigned char
+/// (size, operator[], begin/end, front/back, resize). WaypointTrajectory
+/// keeps them in std::vector, FixedWaypointTrajectory in fixed-capacity
+/// arrays; the arithmetic is this class's, so the two sample alike to the bit.
+template <class Scalar, class Points, class Tangents, class Flags>
+class BasicWaypointTrajectory : public Trajectory<Scalar> {
  public:
   /// How the waypoints are joined: straight segments or a C¹ cubic spline.
-  enum class Interpolation { linear, cubic };
-
-  /// At least two waypoints with strictly increasing times (throws InvalidParameter otherwise);
-  /// `motion`: which way the robot faces (Motion).
-  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation,
-                     Motion motion = Motion::forward)
-      : pts_(std::move(points)), interp_(interpolation), motion_(motion) {
-    if (pts_.size() < 2)
-      throw_if_invalid({"trajectory.waypoints", double(pts_.size()), "at least 2 waypoints"});
-    for (std::size_t i = 0; i < pts_.size(); ++i) {
-      throw_if_invalid(check_finite("trajectory.waypoints[].t", pts_[i].t));
-      throw_if_invalid(check_finite("trajectory.waypoints[].x", pts_[i].x));
-      throw_if_invalid(check_finite("trajectory.waypoints[].y", pts_[i].y));
-      if (i > 0 && !(pts_[i].t > pts_[i - 1].t))
-        throw_if_invalid({"trajectory.waypoints[].t", double(pts_[i].t), "strictly increasing times"});
-    }
-    tangents_.resize(pts_.size());
-    const std::size_t n = pts_.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t a = (i == 0) ? 0 : i - 1, b = (i + 1 == n) ? n - 1 : i + 1;
-      const Scalar dt = pts_[b].t - pts_[a].t;
-      tangents_[i] = Vec2<Scalar>((pts_[b].x - pts_[a].x) / dt, (pts_[b].y - pts_[a].y) / dt);
-    }
-    // Direction per segment, and zero tangents where the path stops: at a
-    // cusp (autodetect) and at both ends of a hold (a zero-length segment).
-    reverse_.assign(n - 1, static_cast<unsigned char>(0));
-    bool driving_backwards = motion_ == Motion::reverse;
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      if (segment_length2(i) == Scalar(0)) {
-        tangents_[i].setZero();
-        tangents_[i + 1].setZero();
-      } else if (motion_ == Motion::autodetect && i > 0 && is_cusp(i)) {
-        driving_backwards = !driving_backwards;
-        tangents_[i].setZero();
-      }
-      reverse_[i] = static_cast<unsigned char>(driving_backwards ? 1 : 0);
-    }
-    // The heading held at rest before the start and after the end.
-    start_heading_ = facing(0, segment_heading(0, Scalar(0)));
-    end_heading_ = facing(n - 2, segment_heading(n - 2, Scalar(0)));
-  }
+  using Interpolation = WaypointInterpolation;
 
   /// The first waypoint's time [s].
   Scalar start_time() const noexcept { return pts_.front().t; }
   /// The last waypoint's time [s].
   Scalar end_time() const noexcept { return pts_.back().t; }
   /// The waypoints, as given.
-  const std::vector<Waypoint<Scalar>>& waypoints() const noexcept { return pts_; }
+  const Points& waypoints() const noexcept { return pts_; }
+  /// How the waypoints are joined (as constructed).
+  Interpolation interpolation() const noexcept { return interp_; }
   /// Which way the robot faces (as constructed).
   Motion motion() const noexcept { return motion_; }
   /// Whether segment i (from waypoint i to i + 1) is driven backwards.
@@ -278,6 +254,59 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     return reverse_[i] ? backwards(r) : r;
   }
 
+ protected:
+  BasicWaypointTrajectory(Interpolation interpolation, Motion motion) noexcept
+      : interp_(interpolation), motion_(motion) {}
+  BasicWaypointTrajectory(Points points, Interpolation interpolation, Motion motion)
+      : pts_(std::move(points)), interp_(interpolation), motion_(motion) {}
+
+  /// The checks of every waypoint path: at least 2 waypoints, finite, with
+  /// strictly increasing times. Reports the first failure, never throws.
+  static ParamError check_waypoints(const Waypoint<Scalar>* points, std::size_t count) noexcept {
+    if (count < 2) return {"trajectory.waypoints", double(count), "at least 2 waypoints"};
+    for (std::size_t i = 0; i < count; ++i) {
+      ParamError e = check_finite("trajectory.waypoints[].t", points[i].t);
+      if (e.ok()) e = check_finite("trajectory.waypoints[].x", points[i].x);
+      if (e.ok()) e = check_finite("trajectory.waypoints[].y", points[i].y);
+      if (!e.ok()) return e;
+      if (i > 0 && !(points[i].t > points[i - 1].t))
+        return {"trajectory.waypoints[].t", double(points[i].t), "strictly increasing times"};
+    }
+    return {};
+  }
+
+  /// Tangents, the direction of every segment and the end headings, once
+  /// pts_ holds valid waypoints (check_waypoints). Allocates only if the
+  /// storage does (resize).
+  void prepare() {
+    const std::size_t n = pts_.size();
+    tangents_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t a = (i == 0) ? 0 : i - 1, b = (i + 1 == n) ? n - 1 : i + 1;
+      const Scalar dt = pts_[b].t - pts_[a].t;
+      tangents_[i] = Vec2<Scalar>((pts_[b].x - pts_[a].x) / dt, (pts_[b].y - pts_[a].y) / dt);
+    }
+    // Direction per segment, and zero tangents where the path stops: at a
+    // cusp (autodetect) and at both ends of a hold (a zero-length segment).
+    reverse_.resize(n - 1);
+    bool driving_backwards = motion_ == Motion::reverse;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      if (segment_length2(i) == Scalar(0)) {
+        tangents_[i].setZero();
+        tangents_[i + 1].setZero();
+      } else if (motion_ == Motion::autodetect && i > 0 && is_cusp(i)) {
+        driving_backwards = !driving_backwards;
+        tangents_[i].setZero();
+      }
+      reverse_[i] = static_cast<unsigned char>(driving_backwards ? 1 : 0);
+    }
+    // The heading held at rest before the start and after the end.
+    start_heading_ = facing(0, segment_heading(0, Scalar(0)));
+    end_heading_ = facing(n - 2, segment_heading(n - 2, Scalar(0)));
+  }
+
+  Points pts_;
+
  private:
   // The same motion seen by a robot that drives it backwards.
   static ReferenceSample<Scalar> backwards(ReferenceSample<Scalar> r) noexcept {
@@ -313,12 +342,141 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     return fallback;
   }
 
-  std::vector<Waypoint<Scalar>> pts_;
-  std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>> tangents_;
+  Tangents tangents_;
   Interpolation interp_;
   Motion motion_;
-  std::vector<unsigned char> reverse_;  ///< per segment: driven backwards
+  Flags reverse_;  ///< per segment: driven backwards
   Scalar start_heading_ = Scalar(0), end_heading_ = Scalar(0);
+};
+
+/// A waypoint path in std::vector storage: any number of waypoints;
+/// constructing it allocates (configure time only).
+template <class Scalar>
+class WaypointTrajectory final
+    : public BasicWaypointTrajectory<Scalar, std::vector<Waypoint<Scalar>>,
+                                     std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>,
+                                     std::vector<unsigned char>> {
+  using Base = BasicWaypointTrajectory<Scalar, std::vector<Waypoint<Scalar>>,
+                                       std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>,
+                                       std::vector<unsigned char>>;
+
+ public:
+  using typename Base::Interpolation;
+
+  /// At least two waypoints with strictly increasing times (throws InvalidParameter otherwise);
+  /// `motion`: which way the robot faces (Motion).
+  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation,
+                     Motion motion = Motion::forward)
+      : Base(std::move(points), interpolation, motion) {
+    throw_if_invalid(Base::check_waypoints(this->pts_.data(), this->pts_.size()));
+    Base::prepare();
+  }
+};
+
+namespace detail {
+
+/// A sequence of at most Capacity elements in a std::array (no heap): the
+/// storage of FixedWaypointTrajectory.
+template <class T, std::size_t Capacity>
+class FixedVector {
+ public:
+  std::size_t size() const noexcept { return size_; }
+  /// Sets the size; n <= Capacity (the caller checks).
+  void resize(std::size_t n) noexcept { size_ = n; }
+  T& operator[](std::size_t i) noexcept { return items_[i]; }
+  const T& operator[](std::size_t i) const noexcept { return items_[i]; }
+  const T* begin() const noexcept { return items_.data(); }
+  const T* end() const noexcept { return items_.data() + size_; }
+  const T& front() const noexcept { return items_[0]; }
+  const T& back() const noexcept { return items_[size_ - 1]; }
+
+ private:
+  std::array<T, Capacity> items_{};
+  std::size_t size_ = 0;
+};
+
+template <std::size_t N>
+constexpr std::size_t decimal_digits() noexcept {
+  std::size_t d = 1;
+  for (std::size_t v = N; v >= 10; v /= 10) ++d;
+  return d;
+}
+
+/// "at most N waypoints", a constant string for ParamError::expected.
+template <std::size_t N>
+struct AtMostWaypoints {
+  char text[sizeof("at most ") - 1 + decimal_digits<N>() + sizeof(" waypoints")];
+};
+
+template <std::size_t N>
+constexpr AtMostWaypoints<N> make_at_most_waypoints() noexcept {
+  AtMostWaypoints<N> s{};
+  const char head[] = "at most ", tail[] = " waypoints";
+  std::size_t k = 0;
+  for (std::size_t i = 0; head[i] != '\0'; ++i) s.text[k++] = head[i];
+  std::size_t v = N;
+  for (std::size_t i = decimal_digits<N>(); i-- > 0; v /= 10) s.text[k + i] = char('0' + v % 10);
+  k += decimal_digits<N>();
+  for (std::size_t i = 0; tail[i] != '\0'; ++i) s.text[k++] = tail[i];
+  s.text[k] = '\0';
+  return s;
+}
+
+template <std::size_t N>
+inline constexpr AtMostWaypoints<N> kAtMostWaypoints = make_at_most_waypoints<N>();
+
+}  // namespace detail
+
+/// A waypoint path of at most `Capacity` waypoints in fixed storage (no heap,
+/// for a firmware): the samples of WaypointTrajectory for the same points,
+/// interpolation and motion, to the bit (the same implementation). Neither
+/// constructing nor sampling allocates. Without exceptions an invalid set
+/// aborts in the constructor, so a firmware checks validate() first.
+template <class Scalar, std::size_t Capacity>
+class FixedWaypointTrajectory final
+    : public BasicWaypointTrajectory<Scalar, detail::FixedVector<Waypoint<Scalar>, Capacity>,
+                                     detail::FixedVector<Vec2<Scalar>, Capacity>,
+                                     detail::FixedVector<unsigned char, Capacity>> {
+  static_assert(Capacity >= 2, "a waypoint path has at least 2 waypoints");
+  using Base = BasicWaypointTrajectory<Scalar, detail::FixedVector<Waypoint<Scalar>, Capacity>,
+                                       detail::FixedVector<Vec2<Scalar>, Capacity>,
+                                       detail::FixedVector<unsigned char, Capacity>>;
+
+ public:
+  using typename Base::Interpolation;
+
+  /// The most waypoints it holds.
+  static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+  /// The constructor's checks without constructing or throwing: `count`
+  /// waypoints at `points`, at least 2 and at most Capacity (key
+  /// trajectory.waypoints), finite, with strictly increasing times (the
+  /// keys and messages of WaypointTrajectory).
+  static ParamError validate(const Waypoint<Scalar>* points, std::size_t count) noexcept {
+    if (count > Capacity) return {"trajectory.waypoints", double(count), detail::kAtMostWaypoints<Capacity>.text};
+    if (points == nullptr && count > 0)
+      return {"trajectory.waypoints", double(count), "a pointer to the waypoints, not null"};
+    return Base::check_waypoints(points, count);
+  }
+  /// validate() for a braced list of waypoints.
+  static ParamError validate(std::initializer_list<Waypoint<Scalar>> points) noexcept {
+    return validate(points.begin(), points.size());
+  }
+
+  /// Copies `count` waypoints from `points` (validate(): throws InvalidParameter, aborts without exceptions);
+  /// `motion`: which way the robot faces (Motion).
+  FixedWaypointTrajectory(const Waypoint<Scalar>* points, std::size_t count, Interpolation interpolation,
+                          Motion motion = Motion::forward)
+      : Base(interpolation, motion) {
+    throw_if_invalid(validate(points, count));
+    this->pts_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) this->pts_[i] = points[i];
+    Base::prepare();
+  }
+  /// From a braced list of waypoints (as the pointer-and-count constructor).
+  FixedWaypointTrajectory(std::initializer_list<Waypoint<Scalar>> points, Interpolation interpolation,
+                          Motion motion = Motion::forward)
+      : FixedWaypointTrajectory(points.begin(), points.size(), interpolation, motion) {}
 };
 
 /// The paper's rectangle: corners visited in order at constant speed, closed
