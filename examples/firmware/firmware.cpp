@@ -18,8 +18,15 @@
 // periods. Chosen over a pre-trained weights header because it needs no
 // generated artifact that can drift from the library, and because
 // identification.hpp (the offline trainer) uses std::vector: it stays a host
-// tool. The reference is backstep::CircularTrajectory (trajectory.hpp is
-// included; its std::vector-based WaypointTrajectory is never instantiated).
+// tool.
+//
+// The reference is a waypoint path, backstep::FixedWaypointTrajectory (fixed
+// capacity, no heap; the std::vector-based WaypointTrajectory is never
+// instantiated): a rounded rectangle, 4 m x 3 m with 0.75 m corners, through
+// the circle's old start pose (0, -1.5) heading +x, driven round at 0.5 m/s
+// as a C¹ cubic spline, lap after lap (the waypoint table below). Its
+// validate() runs first: an invalid table is reported in the summary and
+// every period counts as a fault, instead of the abort of a constructor.
 //
 // The "robot" is a simulated plant (backstep::Plant with the
 // circular_mismatch scenario's friction, disturbance and +30 % masses), a
@@ -46,12 +53,58 @@ using AdaptiveNn = backstep::AdaptiveBacksteppingController<S, backstep::DirectM
 using ComputedTorque = backstep::ComputedTorqueController<S>;
 using NnComputedTorque = backstep::NnComputedTorqueController<S>;
 using Plant = backstep::Plant<S>;
-using Circle = backstep::CircularTrajectory<S>;
+using Waypoint = backstep::Waypoint<S>;
 
 constexpr S kPeriod = S(0.01);  // 100 Hz
 constexpr int kSubsteps = 10;
-constexpr S kRadius = S(1.5), kSpeed = S(0.5);
-constexpr S kLap = S(2 * EIGEN_PI) * kRadius / kSpeed;  // the reference repeats every lap [s]
+
+// The path: a rounded rectangle x ∈ [-2, 2], y ∈ [-1.5, 1.5], corners of
+// radius 0.75 m, counter-clockwise from (0, -1.5) at 0.5 m/s. Waypoints at
+// the middle and both ends of every straight and the middle of every arc,
+// timed by arc length. The lap runs from the first waypoint at (0, -1.5)
+// (t = 0) round to it again (t = kLap); one waypoint before and one after
+// give both of them the same central-difference tangent, so the spline is C¹
+// across the lap boundary too.
+constexpr S kSpeed = S(0.5);
+constexpr S kHalfWidth = S(2), kHalfHeight = S(1.5), kCorner = S(0.75);
+constexpr S kCos45 = S(0.70710678118654752);
+constexpr std::size_t kLapPoints = 16;                 // waypoints per lap
+constexpr std::size_t kPathPoints = kLapPoints + 3;    // the lap closed, one before and one after
+constexpr std::size_t kPathCapacity = 24;
+using Path = backstep::FixedWaypointTrajectory<S, kPathCapacity>;
+
+struct PathTable {
+  Waypoint points[kPathPoints];
+  S lap;  // [s]
+};
+
+constexpr PathTable rounded_rectangle() noexcept {
+  const S sx = kHalfWidth - kCorner, sy = kHalfHeight - kCorner;  // the straights' half lengths
+  const S c = kCorner * (S(1) - kCos45);                           // an arc's middle, in from the corner
+  const S xy[kLapPoints][2] = {
+      {0, -kHalfHeight},         {sx, -kHalfHeight},          {kHalfWidth - c, -kHalfHeight + c},
+      {kHalfWidth, -sy},         {kHalfWidth, 0},             {kHalfWidth, sy},
+      {kHalfWidth - c, kHalfHeight - c}, {sx, kHalfHeight},   {0, kHalfHeight},
+      {-sx, kHalfHeight},        {-kHalfWidth + c, kHalfHeight - c}, {-kHalfWidth, sy},
+      {-kHalfWidth, 0},          {-kHalfWidth, -sy},          {-kHalfWidth + c, -kHalfHeight + c},
+      {-sx, -kHalfHeight}};
+  // Arc length from waypoint k to k + 1: half a straight, or half a corner.
+  const S half_arc = S(EIGEN_PI / 4) * kCorner;
+  const S lengths[kLapPoints] = {sx, half_arc, half_arc, sy, sy, half_arc, half_arc, sx,
+                                 sx, half_arc, half_arc, sy, sy, half_arc, half_arc, sx};
+  PathTable table{};
+  table.points[0] = {-lengths[kLapPoints - 1] / kSpeed, xy[kLapPoints - 1][0], xy[kLapPoints - 1][1]};
+  S t = S(0);
+  for (std::size_t k = 0; k <= kLapPoints + 1; ++k) {
+    table.points[k + 1] = {t, xy[k % kLapPoints][0], xy[k % kLapPoints][1]};
+    if (k == kLapPoints) table.lap = t;
+    t += lengths[k % kLapPoints] / kSpeed;
+  }
+  return table;
+}
+
+constexpr PathTable kPath = rounded_rectangle();  // in flash
+constexpr S kLap = kPath.lap;                     // the reference repeats every lap [s]
 
 template <class T>
 struct StaticStorage {
@@ -74,7 +127,8 @@ C& controller_as() noexcept {
 }
 
 StaticStorage<Plant> g_plant;
-StaticStorage<Circle> g_circle;
+StaticStorage<Path> g_path;
+bool g_path_valid = false;
 backstep::PlantState<S> g_state;
 backstep::Vec2<S> g_torque_command;  // held for the actuators until the next period
 S g_t_lap = S(0);  // time within the current lap: float time would lose resolution over hours
@@ -141,20 +195,29 @@ extern "C" void firmware_init(std::uint32_t controller) {
   g_type = controller < kControllerCount ? FirmwareController(controller) : kAdaptiveNn;
   g_controller = construct_controller(g_type);
   ::new (g_plant.bytes) Plant(plant_params());
-  ::new (g_circle.bytes) Circle(backstep::Vec2<S>::Zero(), kRadius, kSpeed);
+  const backstep::ParamError path_error = Path::validate(kPath.points, kPathPoints);
+  g_path_valid = path_error.ok();
+  if (g_path_valid) ::new (g_path.bytes) Path(kPath.points, kPathPoints, Path::Interpolation::cubic);
   g_state.setZero();
   g_torque_command.setZero();
   g_t_lap = S(0);
   g_controller->reset(g_state);
   g_stats = FirmwareStats{};
   g_stats.controller = g_controller->name();
+  g_stats.path_error = path_error.key;
 }
 
 extern "C" void controller_update(void) {
   // 1. sensors (here: the simulated robot's state)
   const backstep::PlantState<S> measured = g_state;
   // 2. reference and control
-  const backstep::ReferenceSample<S> ref = g_circle.get().sample(g_t_lap);
+  if (!g_path_valid) {  // nothing to follow: no torque, and the period is a fault
+    g_torque_command.setZero();
+    ++g_stats.faults;
+    ++g_stats.periods;
+    return;
+  }
+  const backstep::ReferenceSample<S> ref = g_path.get().sample(g_t_lap);  // Path is final: a direct call
   backstep::ControlOutput<S> out;
   backstep::Status s = backstep::Status::ok;
   switch (g_type) {

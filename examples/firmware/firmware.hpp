@@ -23,11 +23,12 @@ struct FirmwareStats {
   float max_abs_torque = 0;        ///< max |τ| over the run [N m]
   float torque[2] = {0, 0};        ///< last [τ_R, τ_L] [N m]
   float gains[3] = {0, 0, 0};      ///< last [K_x, K_y, K_θ]
+  const char* path_error = nullptr;  ///< the key of the waypoint path's invalid parameter, if any
 };
 
 extern FirmwareStats g_stats;
 
-/// The 120 s circular scenario of the firmware test: 12 000 periods of 10 ms.
+/// The 120 s scenario of the firmware test (the waypoint path, firmware.cpp): 12 000 periods of 10 ms.
 constexpr std::uint32_t kScenarioPeriods = 12000;
 
 /// Construct everything for `controller` in static storage (start-up, or

@@ -83,6 +83,7 @@ void format_summary(const FirmwareStats& s, LineWriter& w) noexcept {
   w.fixed(s.max_abs_torque, 3).text(" N m, gains [").fixed(s.gains[0], 3).text(" ").fixed(s.gains[1], 3);
   w.text(" ").fixed(s.gains[2], 3).text("], torque [").fixed(s.torque[0], 3).text(" ").fixed(s.torque[1], 3);
   w.text("]");
+  if (s.path_error) w.text(", invalid waypoint path: ").text(s.path_error);
 }
 
 void format_bits(const FirmwareStats& s, LineWriter& w) noexcept {
@@ -93,7 +94,7 @@ void format_bits(const FirmwareStats& s, LineWriter& w) noexcept {
 }
 
 bool firmware_stats_ok(const FirmwareStats& s, std::uint32_t expected_periods) noexcept {
-  bool ok = s.periods == expected_periods && s.faults == 0 && s.plant_faults == 0;
+  bool ok = s.periods == expected_periods && s.faults == 0 && s.plant_faults == 0 && !s.path_error;
   ok = ok && std::isfinite(s.max_error_after_3000) && s.max_error_after_3000 < 0.1f;
   ok = ok && std::isfinite(s.max_abs_torque) && s.max_abs_torque <= 10.f;
   for (int i = 0; i < 3; ++i) ok = ok && std::isfinite(s.gains[i]);

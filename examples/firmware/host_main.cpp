@@ -1,5 +1,5 @@
 // Host test of the firmware source (built with -fno-exceptions -fno-rtti):
-// the timer ISR becomes a loop. Runs the 120 s circular scenario with each
+// the timer ISR becomes a loop. Runs the 120 s waypoint-path scenario with each
 // of the five controllers and prints the same summary as the target image
 // (target_main.cpp); firmware_stats_ok() holds the claims checked.
 // Usage: firmware_host [PERIODS]   (default: the scenario's 12 000)

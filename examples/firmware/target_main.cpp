@@ -1,5 +1,5 @@
 // The firmware image's main (Cortex-M4F, run by `make firmware-run` in
-// QEMU): the 120 s circular scenario with each of the five controllers, one
+// QEMU): the 120 s waypoint-path scenario with each of the five controllers, one
 // after the other, each period from the SysTick interrupt at 100 Hz as on a
 // board, and the same summary as the host build (host_main.cpp) on the
 // semihosting console.

@@ -176,6 +176,13 @@ enum class Motion : std::uint8_t {
 /// (WaypointTrajectory<S>::Interpolation and FixedWaypointTrajectory's are this type).
 enum class WaypointInterpolation { linear, cubic };
 
+/// One segment of a waypoint path (waypoint i to i + 1), fixed at construction.
+template <class Scalar>
+struct WaypointSegment {
+  Scalar heading = Scalar(0);  ///< direction of travel [rad]; a zero-length segment inherits its predecessor's
+  bool reverse = false;        ///< driven backwards
+};
+
 /// Through timed waypoints, either piecewise linear (constant speed per
 /// segment, heading jumps at the corners, ω_r = 0: the paper's rectangle) or
 /// a C¹ cubic Hermite spline with Catmull–Rom tangents (analytic v_r, ω_r).
@@ -184,11 +191,11 @@ enum class WaypointInterpolation { linear, cubic };
 /// between two waypoints at the same place, where the tangents are zero).
 ///
 /// The one implementation of the waypoint path, over its storage: `Points`,
-/// `Tangents` and `Flags` are sequences of Waypoint, Vec2 and unsigned char
-/// (size, operator[], begin/end, front/back, resize). WaypointTrajectory
+/// `Tangents` and `Segments` are sequences of Waypoint, Vec2 and
+/// WaypointSegment (size, operator[], begin/end, front/back, resize). WaypointTrajectory
 /// keeps them in std::vector, FixedWaypointTrajectory in fixed-capacity
 /// arrays; the arithmetic is this class's, so the two sample alike to the bit.
-template <class Scalar, class Points, class Tangents, class Flags>
+template <class Scalar, class Points, class Tangents, class Segments>
 class BasicWaypointTrajectory : public Trajectory<Scalar> {
  public:
   /// How the waypoints are joined: straight segments or a C¹ cubic spline.
@@ -205,7 +212,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
   /// Which way the robot faces (as constructed).
   Motion motion() const noexcept { return motion_; }
   /// Whether segment i (from waypoint i to i + 1) is driven backwards.
-  bool reversed(std::size_t i) const noexcept { return i < reverse_.size() && reverse_[i] != 0; }
+  bool reversed(std::size_t i) const noexcept { return i < segments_.size() && segments_[i].reverse; }
 
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
     ReferenceSample<Scalar> r;
@@ -228,30 +235,37 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     const Scalar h = p1.t - p0.t;
     const Scalar s = (t - p0.t) / h;
     if (segment_length2(i) == Scalar(0)) {  // a hold
-      r.pose << p0.x, p0.y, facing(i, segment_heading(i, Scalar(0)));
+      r.pose << p0.x, p0.y, facing(i, segments_[i].heading);
       r.at_rest = true;
       return r;
     }
     if (interp_ == Interpolation::linear) {
       const Scalar dx = (p1.x - p0.x) / h, dy = (p1.y - p0.y) / h;
-      r.pose << p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), segment_heading(i, Scalar(0));
+      r.pose << p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), segments_[i].heading;
       r.v = std::sqrt(dx * dx + dy * dy);
-      return reverse_[i] ? backwards(r) : r;
+      return segments_[i].reverse ? backwards(r) : r;
     }
-    // Cubic Hermite on s ∈ [0, 1] with tangents scaled by h.
-    const Vec2<Scalar> P0(p0.x, p0.y), P1(p1.x, p1.y);
-    const Vec2<Scalar> M0 = tangents_[i] * h, M1 = tangents_[i + 1] * h;
+    // Cubic Hermite on s ∈ [0, 1] with tangents scaled by h: position and
+    // its first three derivatives, each a weighted sum of P0, M0, P1, M1 per
+    // coordinate (scalar code: on a Cortex-M at -Os, Eigen's expression
+    // objects for these sums cost stack here and in every other user).
     const Scalar s2 = s * s, s3 = s2 * s;
-    const Vec2<Scalar> pos = (2 * s3 - 3 * s2 + 1) * P0 + (s3 - 2 * s2 + s) * M0 + (-2 * s3 + 3 * s2) * P1 +
-                             (s3 - s2) * M1;
-    const Vec2<Scalar> d1 = ((6 * s2 - 6 * s) * P0 + (3 * s2 - 4 * s + 1) * M0 + (-6 * s2 + 6 * s) * P1 +
-                             (3 * s2 - 2 * s) * M1) / h;
-    const Vec2<Scalar> d2 =
-        ((12 * s - 6) * P0 + (6 * s - 4) * M0 + (-12 * s + 6) * P1 + (6 * s - 2) * M1) / (h * h);
-    const Vec2<Scalar> d3 = (12 * P0 + 6 * M0 - 12 * P1 + 6 * M1) / (h * h * h);
+    const Scalar w_pos[4] = {2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2};
+    const Scalar w_d1[4] = {6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s};
+    const Scalar w_d2[4] = {12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2};
+    const Scalar w_d3[4] = {Scalar(12), Scalar(6), Scalar(-12), Scalar(6)};
+    const Scalar h2 = h * h, h3 = h * h * h;
+    Scalar pos[2], d1[2], d2[2], d3[2];
+    for (int k = 0; k < 2; ++k) {
+      const Scalar P[4] = {k == 0 ? p0.x : p0.y, tangents_[i][k] * h, k == 0 ? p1.x : p1.y, tangents_[i + 1][k] * h};
+      pos[k] = hermite_sum(w_pos, P);
+      d1[k] = hermite_sum(w_d1, P) / h;
+      d2[k] = hermite_sum(w_d2, P) / h2;
+      d3[k] = hermite_sum(w_d3, P) / h3;
+    }
     r = sample_from_derivatives(pos[0], pos[1], d1[0], d1[1], d2[0], d2[1], d3[0], d3[1],
-                                segment_heading(i, Scalar(0)));
-    return reverse_[i] ? backwards(r) : r;
+                                segments_[i].heading);
+    return segments_[i].reverse ? backwards(r) : r;
   }
 
  protected:
@@ -275,7 +289,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     return {};
   }
 
-  /// Tangents, the direction of every segment and the end headings, once
+  /// Tangents, every segment's heading and direction, the end headings, once
   /// pts_ holds valid waypoints (check_waypoints). Allocates only if the
   /// storage does (resize).
   void prepare() {
@@ -288,7 +302,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     }
     // Direction per segment, and zero tangents where the path stops: at a
     // cusp (autodetect) and at both ends of a hold (a zero-length segment).
-    reverse_.resize(n - 1);
+    segments_.resize(n - 1);
     bool driving_backwards = motion_ == Motion::reverse;
     for (std::size_t i = 0; i + 1 < n; ++i) {
       if (segment_length2(i) == Scalar(0)) {
@@ -298,16 +312,21 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
         driving_backwards = !driving_backwards;
         tangents_[i].setZero();
       }
-      reverse_[i] = static_cast<unsigned char>(driving_backwards ? 1 : 0);
+      segments_[i].heading = segment_heading(i, Scalar(0));
+      segments_[i].reverse = driving_backwards;
     }
     // The heading held at rest before the start and after the end.
-    start_heading_ = facing(0, segment_heading(0, Scalar(0)));
-    end_heading_ = facing(n - 2, segment_heading(n - 2, Scalar(0)));
+    start_heading_ = facing(0, segments_[0].heading);
+    end_heading_ = facing(n - 2, segments_[n - 2].heading);
   }
 
   Points pts_;
 
  private:
+  // w0 P0 + w1 M0 + w2 P1 + w3 M1, summed left to right.
+  static Scalar hermite_sum(const Scalar (&w)[4], const Scalar (&p)[4]) noexcept {
+    return w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3] * p[3];
+  }
   // The same motion seen by a robot that drives it backwards.
   static ReferenceSample<Scalar> backwards(ReferenceSample<Scalar> r) noexcept {
     r.pose[2] = wrap_angle(r.pose[2] + Scalar(EIGEN_PI));
@@ -316,7 +335,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     return r;
   }
   Scalar facing(std::size_t i, Scalar travel_heading) const noexcept {
-    return reverse_[i] ? wrap_angle(travel_heading + Scalar(EIGEN_PI)) : travel_heading;
+    return segments_[i].reverse ? wrap_angle(travel_heading + Scalar(EIGEN_PI)) : travel_heading;
   }
   Scalar segment_length2(std::size_t i) const noexcept {
     const Scalar dx = pts_[i + 1].x - pts_[i].x, dy = pts_[i + 1].y - pts_[i].y;
@@ -345,7 +364,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
   Tangents tangents_;
   Interpolation interp_;
   Motion motion_;
-  Flags reverse_;  ///< per segment: driven backwards
+  Segments segments_;  ///< from waypoint i to i + 1
   Scalar start_heading_ = Scalar(0), end_heading_ = Scalar(0);
 };
 
@@ -355,10 +374,10 @@ template <class Scalar>
 class WaypointTrajectory final
     : public BasicWaypointTrajectory<Scalar, std::vector<Waypoint<Scalar>>,
                                      std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>,
-                                     std::vector<unsigned char>> {
+                                     std::vector<WaypointSegment<Scalar>>> {
   using Base = BasicWaypointTrajectory<Scalar, std::vector<Waypoint<Scalar>>,
                                        std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>,
-                                       std::vector<unsigned char>>;
+                                       std::vector<WaypointSegment<Scalar>>>;
 
  public:
   using typename Base::Interpolation;
@@ -436,11 +455,11 @@ template <class Scalar, std::size_t Capacity>
 class FixedWaypointTrajectory final
     : public BasicWaypointTrajectory<Scalar, detail::FixedVector<Waypoint<Scalar>, Capacity>,
                                      detail::FixedVector<Vec2<Scalar>, Capacity>,
-                                     detail::FixedVector<unsigned char, Capacity>> {
+                                     detail::FixedVector<WaypointSegment<Scalar>, Capacity>> {
   static_assert(Capacity >= 2, "a waypoint path has at least 2 waypoints");
   using Base = BasicWaypointTrajectory<Scalar, detail::FixedVector<Waypoint<Scalar>, Capacity>,
                                        detail::FixedVector<Vec2<Scalar>, Capacity>,
-                                       detail::FixedVector<unsigned char, Capacity>>;
+                                       detail::FixedVector<WaypointSegment<Scalar>, Capacity>>;
 
  public:
   using typename Base::Interpolation;
