@@ -214,6 +214,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
   /// Whether segment i (from waypoint i to i + 1) is driven backwards.
   bool reversed(std::size_t i) const noexcept { return i < segments_.size() && segments_[i].reverse; }
 
+  /// The reference at time t [s]: on the path, or at rest before its start and after its end. Real-time safe.
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
     ReferenceSample<Scalar> r;
     if (!(t > pts_.front().t)) {
@@ -269,8 +270,10 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
   }
 
  protected:
+  /// Empty storage: the derived class fills pts_, checks it and calls prepare().
   BasicWaypointTrajectory(Interpolation interpolation, Motion motion) noexcept
       : interp_(interpolation), motion_(motion) {}
+  /// The waypoints moved in: the derived class checks them and calls prepare().
   BasicWaypointTrajectory(Points points, Interpolation interpolation, Motion motion)
       : pts_(std::move(points)), interp_(interpolation), motion_(motion) {}
 
@@ -320,7 +323,7 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     end_heading_ = facing(n - 2, segments_[n - 2].heading);
   }
 
-  Points pts_;
+  Points pts_;  ///< the waypoints, as given
 
  private:
   // w0 P0 + w1 M0 + w2 P1 + w3 M1, summed left to right.
