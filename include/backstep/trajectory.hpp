@@ -6,10 +6,14 @@
 // v_r = |ṗ_r|, ω_r = (ẋ ÿ − ẏ ẍ)/(ẋ² + ẏ²) driving forwards; backwards
 // θ_r is the robot's heading, opposite to the direction of travel:
 // θ_r = atan2(ẏ_r, ẋ_r) + π, v_r = −|ṗ_r| (ω_r unchanged). Sampling is real-time safe;
-// constructing a waypoint trajectory allocates (configure time only).
+// constructing a WaypointTrajectory allocates (configure time only), a
+// FixedWaypointTrajectory (fixed capacity, for a firmware) does not.
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <cstddef>
+#include <initializer_list>
 #include <vector>
 
 #include "backstep/types.hpp"
@@ -168,69 +172,49 @@ enum class Motion : std::uint8_t {
   autodetect,
 };
 
+/// How waypoints are joined: straight segments or a C¹ cubic spline
+/// (WaypointTrajectory<S>::Interpolation and FixedWaypointTrajectory's are this type).
+enum class WaypointInterpolation { linear, cubic };
+
+/// One segment of a waypoint path (waypoint i to i + 1), fixed at construction.
+template <class Scalar>
+struct WaypointSegment {
+  Scalar heading = Scalar(0);  ///< direction of travel [rad]; a zero-length segment inherits its predecessor's
+  bool reverse = false;        ///< driven backwards
+};
+
 /// Through timed waypoints, either piecewise linear (constant speed per
 /// segment, heading jumps at the corners, ω_r = 0: the paper's rectangle) or
 /// a C¹ cubic Hermite spline with Catmull–Rom tangents (analytic v_r, ω_r).
 /// Before the first and after the last time the reference rests at the end
 /// point with the heading it arrived with (at_rest, after the last; also
 /// between two waypoints at the same place, where the tangents are zero).
-template <class Scalar>
-class WaypointTrajectory final : public Trajectory<Scalar> {
+///
+/// The one implementation of the waypoint path, over its storage: `Points`,
+/// `Tangents` and `Segments` are sequences of Waypoint, Vec2 and
+/// WaypointSegment (size, operator[], begin/end, front/back, resize). WaypointTrajectory
+/// keeps them in std::vector, FixedWaypointTrajectory in fixed-capacity
+/// arrays; the arithmetic is this class's, so the two sample alike to the bit.
+template <class Scalar, class Points, class Tangents, class Segments>
+class BasicWaypointTrajectory : public Trajectory<Scalar> {
  public:
   /// How the waypoints are joined: straight segments or a C¹ cubic spline.
-  enum class Interpolation { linear, cubic };
-
-  /// At least two waypoints with strictly increasing times (throws InvalidParameter otherwise);
-  /// `motion`: which way the robot faces (Motion).
-  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation,
-                     Motion motion = Motion::forward)
-      : pts_(std::move(points)), interp_(interpolation), motion_(motion) {
-    if (pts_.size() < 2)
-      throw_if_invalid({"trajectory.waypoints", double(pts_.size()), "at least 2 waypoints"});
-    for (std::size_t i = 0; i < pts_.size(); ++i) {
-      throw_if_invalid(check_finite("trajectory.waypoints[].t", pts_[i].t));
-      throw_if_invalid(check_finite("trajectory.waypoints[].x", pts_[i].x));
-      throw_if_invalid(check_finite("trajectory.waypoints[].y", pts_[i].y));
-      if (i > 0 && !(pts_[i].t > pts_[i - 1].t))
-        throw_if_invalid({"trajectory.waypoints[].t", double(pts_[i].t), "strictly increasing times"});
-    }
-    tangents_.resize(pts_.size());
-    const std::size_t n = pts_.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t a = (i == 0) ? 0 : i - 1, b = (i + 1 == n) ? n - 1 : i + 1;
-      const Scalar dt = pts_[b].t - pts_[a].t;
-      tangents_[i] = Vec2<Scalar>((pts_[b].x - pts_[a].x) / dt, (pts_[b].y - pts_[a].y) / dt);
-    }
-    // Direction per segment, and zero tangents where the path stops: at a
-    // cusp (autodetect) and at both ends of a hold (a zero-length segment).
-    reverse_.assign(n - 1, static_cast<unsigned char>(0));
-    bool driving_backwards = motion_ == Motion::reverse;
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      if (segment_length2(i) == Scalar(0)) {
-        tangents_[i].setZero();
-        tangents_[i + 1].setZero();
-      } else if (motion_ == Motion::autodetect && i > 0 && is_cusp(i)) {
-        driving_backwards = !driving_backwards;
-        tangents_[i].setZero();
-      }
-      reverse_[i] = static_cast<unsigned char>(driving_backwards ? 1 : 0);
-    }
-    // The heading held at rest before the start and after the end.
-    start_heading_ = facing(0, segment_heading(0, Scalar(0)));
-    end_heading_ = facing(n - 2, segment_heading(n - 2, Scalar(0)));
-  }
+  using Interpolation = WaypointInterpolation;
 
   /// The first waypoint's time [s].
   Scalar start_time() const noexcept { return pts_.front().t; }
   /// The last waypoint's time [s].
   Scalar end_time() const noexcept { return pts_.back().t; }
   /// The waypoints, as given.
-  const std::vector<Waypoint<Scalar>>& waypoints() const noexcept { return pts_; }
+  const Points& waypoints() const noexcept { return pts_; }
+  /// How the waypoints are joined (as constructed).
+  Interpolation interpolation() const noexcept { return interp_; }
   /// Which way the robot faces (as constructed).
   Motion motion() const noexcept { return motion_; }
   /// Whether segment i (from waypoint i to i + 1) is driven backwards.
-  bool reversed(std::size_t i) const noexcept { return i < reverse_.size() && reverse_[i] != 0; }
+  bool reversed(std::size_t i) const noexcept { return i < segments_.size() && segments_[i].reverse; }
 
+  /// The reference at time t [s]: on the path, or at rest before its start and after its end. Real-time safe.
   ReferenceSample<Scalar> sample(Scalar t) const noexcept override {
     ReferenceSample<Scalar> r;
     if (!(t > pts_.front().t)) {
@@ -252,33 +236,100 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     const Scalar h = p1.t - p0.t;
     const Scalar s = (t - p0.t) / h;
     if (segment_length2(i) == Scalar(0)) {  // a hold
-      r.pose << p0.x, p0.y, facing(i, segment_heading(i, Scalar(0)));
+      r.pose << p0.x, p0.y, facing(i, segments_[i].heading);
       r.at_rest = true;
       return r;
     }
     if (interp_ == Interpolation::linear) {
       const Scalar dx = (p1.x - p0.x) / h, dy = (p1.y - p0.y) / h;
-      r.pose << p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), segment_heading(i, Scalar(0));
+      r.pose << p0.x + s * (p1.x - p0.x), p0.y + s * (p1.y - p0.y), segments_[i].heading;
       r.v = std::sqrt(dx * dx + dy * dy);
-      return reverse_[i] ? backwards(r) : r;
+      return segments_[i].reverse ? backwards(r) : r;
     }
-    // Cubic Hermite on s ∈ [0, 1] with tangents scaled by h.
-    const Vec2<Scalar> P0(p0.x, p0.y), P1(p1.x, p1.y);
-    const Vec2<Scalar> M0 = tangents_[i] * h, M1 = tangents_[i + 1] * h;
+    // Cubic Hermite on s ∈ [0, 1] with tangents scaled by h: position and
+    // its first three derivatives, each a weighted sum of P0, M0, P1, M1 per
+    // coordinate (scalar code: on a Cortex-M at -Os, Eigen's expression
+    // objects for these sums cost stack here and in every other user).
     const Scalar s2 = s * s, s3 = s2 * s;
-    const Vec2<Scalar> pos = (2 * s3 - 3 * s2 + 1) * P0 + (s3 - 2 * s2 + s) * M0 + (-2 * s3 + 3 * s2) * P1 +
-                             (s3 - s2) * M1;
-    const Vec2<Scalar> d1 = ((6 * s2 - 6 * s) * P0 + (3 * s2 - 4 * s + 1) * M0 + (-6 * s2 + 6 * s) * P1 +
-                             (3 * s2 - 2 * s) * M1) / h;
-    const Vec2<Scalar> d2 =
-        ((12 * s - 6) * P0 + (6 * s - 4) * M0 + (-12 * s + 6) * P1 + (6 * s - 2) * M1) / (h * h);
-    const Vec2<Scalar> d3 = (12 * P0 + 6 * M0 - 12 * P1 + 6 * M1) / (h * h * h);
+    const Scalar w_pos[4] = {2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2};
+    const Scalar w_d1[4] = {6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s};
+    const Scalar w_d2[4] = {12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2};
+    const Scalar w_d3[4] = {Scalar(12), Scalar(6), Scalar(-12), Scalar(6)};
+    const Scalar h2 = h * h, h3 = h * h * h;
+    Scalar pos[2], d1[2], d2[2], d3[2];
+    for (int k = 0; k < 2; ++k) {
+      const Scalar P[4] = {k == 0 ? p0.x : p0.y, tangents_[i][k] * h, k == 0 ? p1.x : p1.y, tangents_[i + 1][k] * h};
+      pos[k] = hermite_sum(w_pos, P);
+      d1[k] = hermite_sum(w_d1, P) / h;
+      d2[k] = hermite_sum(w_d2, P) / h2;
+      d3[k] = hermite_sum(w_d3, P) / h3;
+    }
     r = sample_from_derivatives(pos[0], pos[1], d1[0], d1[1], d2[0], d2[1], d3[0], d3[1],
-                                segment_heading(i, Scalar(0)));
-    return reverse_[i] ? backwards(r) : r;
+                                segments_[i].heading);
+    return segments_[i].reverse ? backwards(r) : r;
   }
 
+ protected:
+  /// Empty storage: the derived class fills pts_, checks it and calls prepare().
+  BasicWaypointTrajectory(Interpolation interpolation, Motion motion) noexcept
+      : interp_(interpolation), motion_(motion) {}
+  /// The waypoints moved in: the derived class checks them and calls prepare().
+  BasicWaypointTrajectory(Points points, Interpolation interpolation, Motion motion)
+      : pts_(std::move(points)), interp_(interpolation), motion_(motion) {}
+
+  /// The checks of every waypoint path: at least 2 waypoints, finite, with
+  /// strictly increasing times. Reports the first failure, never throws.
+  static ParamError check_waypoints(const Waypoint<Scalar>* points, std::size_t count) noexcept {
+    if (count < 2) return {"trajectory.waypoints", double(count), "at least 2 waypoints"};
+    for (std::size_t i = 0; i < count; ++i) {
+      ParamError e = check_finite("trajectory.waypoints[].t", points[i].t);
+      if (e.ok()) e = check_finite("trajectory.waypoints[].x", points[i].x);
+      if (e.ok()) e = check_finite("trajectory.waypoints[].y", points[i].y);
+      if (!e.ok()) return e;
+      if (i > 0 && !(points[i].t > points[i - 1].t))
+        return {"trajectory.waypoints[].t", double(points[i].t), "strictly increasing times"};
+    }
+    return {};
+  }
+
+  /// Tangents, every segment's heading and direction, the end headings, once
+  /// pts_ holds valid waypoints (check_waypoints). Allocates only if the
+  /// storage does (resize).
+  void prepare() {
+    const std::size_t n = pts_.size();
+    tangents_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t a = (i == 0) ? 0 : i - 1, b = (i + 1 == n) ? n - 1 : i + 1;
+      const Scalar dt = pts_[b].t - pts_[a].t;
+      tangents_[i] = Vec2<Scalar>((pts_[b].x - pts_[a].x) / dt, (pts_[b].y - pts_[a].y) / dt);
+    }
+    // Direction per segment, and zero tangents where the path stops: at a
+    // cusp (autodetect) and at both ends of a hold (a zero-length segment).
+    segments_.resize(n - 1);
+    bool driving_backwards = motion_ == Motion::reverse;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      if (segment_length2(i) == Scalar(0)) {
+        tangents_[i].setZero();
+        tangents_[i + 1].setZero();
+      } else if (motion_ == Motion::autodetect && i > 0 && is_cusp(i)) {
+        driving_backwards = !driving_backwards;
+        tangents_[i].setZero();
+      }
+      segments_[i].heading = segment_heading(i, Scalar(0));
+      segments_[i].reverse = driving_backwards;
+    }
+    // The heading held at rest before the start and after the end.
+    start_heading_ = facing(0, segments_[0].heading);
+    end_heading_ = facing(n - 2, segments_[n - 2].heading);
+  }
+
+  Points pts_;  ///< the waypoints, as given
+
  private:
+  // w0 P0 + w1 M0 + w2 P1 + w3 M1, summed left to right.
+  static Scalar hermite_sum(const Scalar (&w)[4], const Scalar (&p)[4]) noexcept {
+    return w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3] * p[3];
+  }
   // The same motion seen by a robot that drives it backwards.
   static ReferenceSample<Scalar> backwards(ReferenceSample<Scalar> r) noexcept {
     r.pose[2] = wrap_angle(r.pose[2] + Scalar(EIGEN_PI));
@@ -287,7 +338,7 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     return r;
   }
   Scalar facing(std::size_t i, Scalar travel_heading) const noexcept {
-    return reverse_[i] ? wrap_angle(travel_heading + Scalar(EIGEN_PI)) : travel_heading;
+    return segments_[i].reverse ? wrap_angle(travel_heading + Scalar(EIGEN_PI)) : travel_heading;
   }
   Scalar segment_length2(std::size_t i) const noexcept {
     const Scalar dx = pts_[i + 1].x - pts_[i].x, dy = pts_[i + 1].y - pts_[i].y;
@@ -313,12 +364,141 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
     return fallback;
   }
 
-  std::vector<Waypoint<Scalar>> pts_;
-  std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>> tangents_;
+  Tangents tangents_;
   Interpolation interp_;
   Motion motion_;
-  std::vector<unsigned char> reverse_;  ///< per segment: driven backwards
+  Segments segments_;  ///< from waypoint i to i + 1
   Scalar start_heading_ = Scalar(0), end_heading_ = Scalar(0);
+};
+
+/// A waypoint path in std::vector storage: any number of waypoints;
+/// constructing it allocates (configure time only).
+template <class Scalar>
+class WaypointTrajectory final
+    : public BasicWaypointTrajectory<Scalar, std::vector<Waypoint<Scalar>>,
+                                     std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>,
+                                     std::vector<WaypointSegment<Scalar>>> {
+  using Base = BasicWaypointTrajectory<Scalar, std::vector<Waypoint<Scalar>>,
+                                       std::vector<Vec2<Scalar>, Eigen::aligned_allocator<Vec2<Scalar>>>,
+                                       std::vector<WaypointSegment<Scalar>>>;
+
+ public:
+  using typename Base::Interpolation;
+
+  /// At least two waypoints with strictly increasing times (throws InvalidParameter otherwise);
+  /// `motion`: which way the robot faces (Motion).
+  WaypointTrajectory(std::vector<Waypoint<Scalar>> points, Interpolation interpolation,
+                     Motion motion = Motion::forward)
+      : Base(std::move(points), interpolation, motion) {
+    throw_if_invalid(Base::check_waypoints(this->pts_.data(), this->pts_.size()));
+    Base::prepare();
+  }
+};
+
+namespace detail {
+
+/// A sequence of at most Capacity elements in a std::array (no heap): the
+/// storage of FixedWaypointTrajectory.
+template <class T, std::size_t Capacity>
+class FixedVector {
+ public:
+  std::size_t size() const noexcept { return size_; }
+  /// Sets the size; n <= Capacity (the caller checks).
+  void resize(std::size_t n) noexcept { size_ = n; }
+  T& operator[](std::size_t i) noexcept { return items_[i]; }
+  const T& operator[](std::size_t i) const noexcept { return items_[i]; }
+  const T* begin() const noexcept { return items_.data(); }
+  const T* end() const noexcept { return items_.data() + size_; }
+  const T& front() const noexcept { return items_[0]; }
+  const T& back() const noexcept { return items_[size_ - 1]; }
+
+ private:
+  std::array<T, Capacity> items_{};
+  std::size_t size_ = 0;
+};
+
+template <std::size_t N>
+constexpr std::size_t decimal_digits() noexcept {
+  std::size_t d = 1;
+  for (std::size_t v = N; v >= 10; v /= 10) ++d;
+  return d;
+}
+
+/// "at most N waypoints", a constant string for ParamError::expected.
+template <std::size_t N>
+struct AtMostWaypoints {
+  char text[sizeof("at most ") - 1 + decimal_digits<N>() + sizeof(" waypoints")];
+};
+
+template <std::size_t N>
+constexpr AtMostWaypoints<N> make_at_most_waypoints() noexcept {
+  AtMostWaypoints<N> s{};
+  const char head[] = "at most ", tail[] = " waypoints";
+  std::size_t k = 0;
+  for (std::size_t i = 0; head[i] != '\0'; ++i) s.text[k++] = head[i];
+  std::size_t v = N;
+  for (std::size_t i = decimal_digits<N>(); i-- > 0; v /= 10) s.text[k + i] = char('0' + v % 10);
+  k += decimal_digits<N>();
+  for (std::size_t i = 0; tail[i] != '\0'; ++i) s.text[k++] = tail[i];
+  s.text[k] = '\0';
+  return s;
+}
+
+template <std::size_t N>
+inline constexpr AtMostWaypoints<N> kAtMostWaypoints = make_at_most_waypoints<N>();
+
+}  // namespace detail
+
+/// A waypoint path of at most `Capacity` waypoints in fixed storage (no heap,
+/// for a firmware): the samples of WaypointTrajectory for the same points,
+/// interpolation and motion, to the bit (the same implementation). Neither
+/// constructing nor sampling allocates. Without exceptions an invalid set
+/// aborts in the constructor, so a firmware checks validate() first.
+template <class Scalar, std::size_t Capacity>
+class FixedWaypointTrajectory final
+    : public BasicWaypointTrajectory<Scalar, detail::FixedVector<Waypoint<Scalar>, Capacity>,
+                                     detail::FixedVector<Vec2<Scalar>, Capacity>,
+                                     detail::FixedVector<WaypointSegment<Scalar>, Capacity>> {
+  static_assert(Capacity >= 2, "a waypoint path has at least 2 waypoints");
+  using Base = BasicWaypointTrajectory<Scalar, detail::FixedVector<Waypoint<Scalar>, Capacity>,
+                                       detail::FixedVector<Vec2<Scalar>, Capacity>,
+                                       detail::FixedVector<WaypointSegment<Scalar>, Capacity>>;
+
+ public:
+  using typename Base::Interpolation;
+
+  /// The most waypoints it holds.
+  static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+  /// The constructor's checks without constructing or throwing: `count`
+  /// waypoints at `points`, at least 2 and at most Capacity (key
+  /// trajectory.waypoints), finite, with strictly increasing times (the
+  /// keys and messages of WaypointTrajectory).
+  static ParamError validate(const Waypoint<Scalar>* points, std::size_t count) noexcept {
+    if (count > Capacity) return {"trajectory.waypoints", double(count), detail::kAtMostWaypoints<Capacity>.text};
+    if (points == nullptr && count > 0)
+      return {"trajectory.waypoints", double(count), "a pointer to the waypoints, not null"};
+    return Base::check_waypoints(points, count);
+  }
+  /// validate() for a braced list of waypoints.
+  static ParamError validate(std::initializer_list<Waypoint<Scalar>> points) noexcept {
+    return validate(points.begin(), points.size());
+  }
+
+  /// Copies `count` waypoints from `points` (validate(): throws InvalidParameter, aborts without exceptions);
+  /// `motion`: which way the robot faces (Motion).
+  FixedWaypointTrajectory(const Waypoint<Scalar>* points, std::size_t count, Interpolation interpolation,
+                          Motion motion = Motion::forward)
+      : Base(interpolation, motion) {
+    throw_if_invalid(validate(points, count));
+    this->pts_.resize(count);
+    for (std::size_t i = 0; i < count; ++i) this->pts_[i] = points[i];
+    Base::prepare();
+  }
+  /// From a braced list of waypoints (as the pointer-and-count constructor).
+  FixedWaypointTrajectory(std::initializer_list<Waypoint<Scalar>> points, Interpolation interpolation,
+                          Motion motion = Motion::forward)
+      : FixedWaypointTrajectory(points.begin(), points.size(), interpolation, motion) {}
 };
 
 /// The paper's rectangle: corners visited in order at constant speed, closed
