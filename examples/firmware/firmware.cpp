@@ -20,13 +20,16 @@
 // identification.hpp (the offline trainer) uses std::vector: it stays a host
 // tool.
 //
-// The reference is a waypoint path, backstep::FixedWaypointTrajectory (fixed
-// capacity, no heap; the std::vector-based WaypointTrajectory is never
-// instantiated): a rounded rectangle, 4 m x 3 m with 0.75 m corners, through
-// the circle's old start pose (0, -1.5) heading +x, driven round at 0.5 m/s
-// as a C¹ cubic spline, lap after lap (the waypoint table below). Its
-// validate() runs first: an invalid table is reported in the summary and
-// every period counts as a fault, instead of the abort of a constructor.
+// Two references, one per run (firmware_init's second argument): the
+// circular scenario's circle (backstep::CircularTrajectory: radius 1.5 m
+// about the origin from (0, -1.5) heading +x, 0.5 m/s), and a waypoint
+// path, backstep::FixedWaypointTrajectory (fixed capacity, no heap; the
+// std::vector-based WaypointTrajectory is never instantiated): a rounded
+// rectangle, 4 m x 3 m with 0.75 m corners, through the circle's start pose,
+// driven round at 0.5 m/s as a C¹ cubic spline, lap after lap (the waypoint
+// table below). The path's validate() runs first: an invalid table is
+// reported in the summary and every period counts as a fault, instead of
+// the abort of a constructor.
 //
 // The "robot" is a simulated plant (backstep::Plant with the
 // circular_mismatch scenario's friction, disturbance and +30 % masses), a
@@ -54,6 +57,7 @@ using ComputedTorque = backstep::ComputedTorqueController<S>;
 using NnComputedTorque = backstep::NnComputedTorqueController<S>;
 using Plant = backstep::Plant<S>;
 using Waypoint = backstep::Waypoint<S>;
+using Circle = backstep::CircularTrajectory<S>;
 
 constexpr S kPeriod = S(0.01);  // 100 Hz
 constexpr int kSubsteps = 10;
@@ -62,7 +66,7 @@ constexpr int kSubsteps = 10;
 // radius 0.75 m, counter-clockwise from (0, -1.5) at 0.5 m/s. Waypoints at
 // the middle and both ends of every straight and the middle of every arc,
 // timed by arc length. The lap runs from the first waypoint at (0, -1.5)
-// (t = 0) round to it again (t = kLap); one waypoint before and one after
+// (t = 0) round to it again (t = lap); one waypoint before and one after
 // give both of them the same central-difference tangent, so the spline is C¹
 // across the lap boundary too.
 constexpr S kSpeed = S(0.5);
@@ -104,7 +108,12 @@ constexpr PathTable rounded_rectangle() noexcept {
 }
 
 constexpr PathTable kPath = rounded_rectangle();  // in flash
-constexpr S kLap = kPath.lap;                     // the reference repeats every lap [s]
+
+constexpr S kCircleRadius = S(1.5);
+constexpr S kCircleLap = S(2 * EIGEN_PI) * kCircleRadius / kSpeed;
+
+// The time each reference repeats after [s].
+constexpr S lap_of(FirmwareReference reference) noexcept { return reference == kCircle ? kCircleLap : kPath.lap; }
 
 template <class T>
 struct StaticStorage {
@@ -128,7 +137,9 @@ C& controller_as() noexcept {
 
 StaticStorage<Plant> g_plant;
 StaticStorage<Path> g_path;
-bool g_path_valid = false;
+StaticStorage<Circle> g_circle;
+FirmwareReference g_reference = kWaypointPath;
+bool g_reference_valid = false;
 backstep::PlantState<S> g_state;
 backstep::Vec2<S> g_torque_command;  // held for the actuators until the next period
 S g_t_lap = S(0);  // time within the current lap: float time would lose resolution over hours
@@ -190,34 +201,43 @@ backstep::Status step_as(const backstep::ReferenceSample<S>& ref, const backstep
 
 FirmwareStats g_stats;
 
-extern "C" void firmware_init(std::uint32_t controller) {
+extern "C" void firmware_init(std::uint32_t controller, std::uint32_t reference) {
   if (g_controller) g_controller->~Controller();
   g_type = controller < kControllerCount ? FirmwareController(controller) : kAdaptiveNn;
+  g_reference = reference < kReferenceCount ? FirmwareReference(reference) : kWaypointPath;
   g_controller = construct_controller(g_type);
   ::new (g_plant.bytes) Plant(plant_params());
-  const backstep::ParamError path_error = Path::validate(kPath.points, kPathPoints);
-  g_path_valid = path_error.ok();
-  if (g_path_valid) ::new (g_path.bytes) Path(kPath.points, kPathPoints, Path::Interpolation::cubic);
+  backstep::ParamError reference_error;
+  if (g_reference == kCircle) {
+    ::new (g_circle.bytes) Circle(backstep::Vec2<S>::Zero(), kCircleRadius, kSpeed);  // valid constants
+  } else {
+    reference_error = Path::validate(kPath.points, kPathPoints);
+    if (reference_error.ok()) ::new (g_path.bytes) Path(kPath.points, kPathPoints, Path::Interpolation::cubic);
+  }
+  g_reference_valid = reference_error.ok();
   g_state.setZero();
   g_torque_command.setZero();
   g_t_lap = S(0);
   g_controller->reset(g_state);
   g_stats = FirmwareStats{};
   g_stats.controller = g_controller->name();
-  g_stats.path_error = path_error.key;
+  g_stats.reference = g_reference == kCircle ? "circle" : "waypoints";
+  g_stats.path_error = reference_error.key;
 }
 
 extern "C" void controller_update(void) {
   // 1. sensors (here: the simulated robot's state)
   const backstep::PlantState<S> measured = g_state;
   // 2. reference and control
-  if (!g_path_valid) {  // nothing to follow: no torque, and the period is a fault
+  if (!g_reference_valid) {  // nothing to follow: no torque, and the period is a fault
     g_torque_command.setZero();
     ++g_stats.faults;
     ++g_stats.periods;
     return;
   }
-  const backstep::ReferenceSample<S> ref = g_path.get().sample(g_t_lap);  // Path is final: a direct call
+  // Both are final classes: direct calls.
+  const backstep::ReferenceSample<S> ref =
+      g_reference == kCircle ? g_circle.get().sample(g_t_lap) : g_path.get().sample(g_t_lap);
   backstep::ControlOutput<S> out;
   backstep::Status s = backstep::Status::ok;
   switch (g_type) {
@@ -246,7 +266,7 @@ extern "C" void robot_update(void) {
   if (backstep::is_fault(g_plant.get().step(g_state, g_torque_command, g_t_lap, kPeriod, kSubsteps)))
     ++g_stats.plant_faults;
   g_t_lap += kPeriod;
-  if (g_t_lap >= kLap) g_t_lap -= kLap;
+  if (g_t_lap >= lap_of(g_reference)) g_t_lap -= lap_of(g_reference);
 }
 
 extern "C" void control_step(void) {

@@ -13,8 +13,13 @@ enum FirmwareController : std::uint32_t {
   kControllerCount
 };
 
+/// The references the firmware can follow: the circle of the circular
+/// scenario (CircularTrajectory) and a waypoint path (FixedWaypointTrajectory).
+enum FirmwareReference : std::uint32_t { kCircle, kWaypointPath, kReferenceCount };
+
 struct FirmwareStats {
   const char* controller = "";     ///< the controller's name() ("adaptive-nn", ...)
+  const char* reference = "";      ///< "circle" or "waypoints"
   std::uint32_t periods = 0;
   std::uint32_t faults = 0;        ///< controller steps that returned a fault
   std::uint32_t plant_faults = 0;  ///< simulated-robot steps that failed
@@ -28,12 +33,13 @@ struct FirmwareStats {
 
 extern FirmwareStats g_stats;
 
-/// The 120 s scenario of the firmware test (the waypoint path, firmware.cpp): 12 000 periods of 10 ms.
+/// The 120 s scenario of the firmware test (each reference, firmware.cpp): 12 000 periods of 10 ms.
 constexpr std::uint32_t kScenarioPeriods = 12000;
 
-/// Construct everything for `controller` in static storage (start-up, or
-/// between two runs: the previous controller is destroyed first).
-extern "C" void firmware_init(std::uint32_t controller);
+/// Construct everything for `controller` following `reference` in static
+/// storage (start-up, or between two runs: the previous controller is
+/// destroyed first). An out-of-range value selects adaptive-nn, the waypoint path.
+extern "C" void firmware_init(std::uint32_t controller, std::uint32_t reference);
 /// One 10 ms period (the timer ISR): controller_update() then robot_update().
 extern "C" void control_step(void);
 /// The firmware's own work: read the sensors, sample the reference, run

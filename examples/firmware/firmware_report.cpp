@@ -77,7 +77,7 @@ LineWriter& LineWriter::bits(float v) noexcept {
 }
 
 void format_summary(const FirmwareStats& s, LineWriter& w) noexcept {
-  w.text("firmware ").text(s.controller).text(": ").uint(s.periods).text(" periods, faults ").uint(s.faults);
+  w.text("firmware ").text(s.reference).text("/").text(s.controller).text(": ").uint(s.periods).text(" periods, faults ").uint(s.faults);
   w.text(", plant faults ").uint(s.plant_faults).text(", last error ").fixed(s.last_error, 4);
   w.text(" m, max error after 30 s ").fixed(s.max_error_after_3000, 4).text(" m, max |tau| ");
   w.fixed(s.max_abs_torque, 3).text(" N m, gains [").fixed(s.gains[0], 3).text(" ").fixed(s.gains[1], 3);
@@ -87,7 +87,7 @@ void format_summary(const FirmwareStats& s, LineWriter& w) noexcept {
 }
 
 void format_bits(const FirmwareStats& s, LineWriter& w) noexcept {
-  w.text("firmware-bits ").text(s.controller);
+  w.text("firmware-bits ").text(s.reference).text("/").text(s.controller);
   const float values[] = {s.last_error, s.max_error_after_3000, s.max_abs_torque, s.torque[0], s.torque[1],
                           s.gains[0],   s.gains[1],             s.gains[2]};
   for (float v : values) w.text(" ").bits(v);

@@ -28,9 +28,9 @@ class LineWriter {
   char* end_;
 };
 
-/// "firmware adaptive-nn: 12000 periods, faults 0, ..., torque [a b]"
+/// "firmware circle/adaptive-nn: 12000 periods, faults 0, ..., torque [a b]"
 void format_summary(const FirmwareStats& s, LineWriter& w) noexcept;
-/// "firmware-bits adaptive-nn <last_error> <max_error> <max|τ|> <τ_R> <τ_L> <K_x> <K_y> <K_θ>" (hex bits)
+/// "firmware-bits circle/adaptive-nn <last_error> <max_error> <max|τ|> <τ_R> <τ_L> <K_x> <K_y> <K_θ>" (hex bits)
 void format_bits(const FirmwareStats& s, LineWriter& w) noexcept;
 /// The test's claims: every period ran, no controller or plant fault,
 /// finite torques within the 10 N m wheel limit, finite gains within the

@@ -7,13 +7,14 @@ Usage: firmware_run.py BUILD_DIR   (build.sh's output: arm/, host/)
    runs arm/firmware.elf with semihosting for its console and
    `-icount shift=0,sleep=off`: every instruction is one nanosecond of
    virtual time, and the idle time in WFI between two SysTick interrupts is
-   skipped, so the 5 x 120 s of the scenario take seconds.
+   skipped, so the 2 x 5 x 120 s of the scenario (two references, five
+   controllers; a run is named reference/controller) take seconds.
 2. Its summary must pass (target_main.cpp) and agree with the host build of
    the same source (host/firmware_host) to TOLERANCE.
 3. Cost: the image reports SysTick ticks (168 MHz) per period; a tick is
    1e9 / 168e6 = 5.95 ns = 5.95 instructions. Time on the chip assumes
-   CPI cycles per instruction. Budget: adaptive-nn's worst step, at that
-   CPI, within a fifth of a 1 kHz period (200 us).
+   CPI cycles per instruction. Budget: adaptive-nn's worst step on either
+   reference, at that CPI, within a fifth of a 1 kHz period (200 us).
 4. Stack: the painted high-water mark of the ISR must stay within the
    static bound of SysTick_Handler (arm/stack_isr.txt) plus the
    exception frame, and the stack must not overflow.
@@ -108,8 +109,8 @@ def main():
         failures.append("the host build failed its own run")
 
     print(f"firmware-run: target vs host build of the same source (tolerance {RTOL:g} of each quantity's scale):")
-    if not host_bits:
-        failures.append("no summary from the host build")
+    if len(host_bits) != 10:
+        failures.append(f"{len(host_bits)} summaries from the host build, expected 10 (2 references x 5 controllers)")
     for name, values in host_bits.items():
         if name not in bits:
             failures.append(f"{name}: no summary from the target")
@@ -126,12 +127,13 @@ def main():
               + (f", largest difference {worst:.2g} of the tolerance ({worst_field})" if worst else ""))
 
     bound = static_bound(os.path.join(arm, "stack_isr.txt"))
-    rows = ["| controller | median step [instr] | worst step [instr] | median [µs] | worst [µs] "
+    rows = ["| reference | controller | median step [instr] | worst step [instr] | median [µs] | worst [µs] "
             "| plant period, median / worst [instr] | ISR stack, measured [B] |",
-            "|---|---|---|---|---|---|---|"]
+            "|---|---|---|---|---|---|---|---|"]
     for name, c in costs.items():
         med, worst = c["step_ticks_median"], c["step_ticks_max"]
-        rows.append(f"| {name} | {instructions(med):,.0f} | {instructions(worst):,.0f} | {microseconds(med):.1f} "
+        reference, controller = name.split("/", 1)
+        rows.append(f"| {reference} | {controller} | {instructions(med):,.0f} | {instructions(worst):,.0f} | {microseconds(med):.1f} "
                     f"| {microseconds(worst):.1f} | {instructions(c['plant_ticks_median']):,.0f} / "
                     f"{instructions(c['plant_ticks_max']):,.0f} | {c['isr_stack_bytes']} |")
         if c["stack_high_water_bytes"] >= c["stack_size_bytes"]:
@@ -147,14 +149,15 @@ def main():
     isr = max((c["isr_stack_bytes"] for c in costs.values()), default=0)
     print(f"firmware-run: stack high-water {hw} B of {next(iter(costs.values()))['stack_size_bytes'] if costs else 0} B; "
           f"worst ISR depth {isr} B (static bound of SysTick_Handler {bound} B + 104 B exception frame, + 4 B padding allowed)")
-    if "adaptive-nn" in costs:
-        t = microseconds(costs["adaptive-nn"]["step_ticks_max"])
-        print(f"firmware-run: budget: adaptive-nn worst step {t:.1f} us <= {BUDGET_US:.0f} us (1 kHz, 5x margin): "
+    nn_runs = [name for name in costs if name.endswith("/adaptive-nn")]
+    for name in nn_runs:
+        t = microseconds(costs[name]["step_ticks_max"])
+        print(f"firmware-run: budget: {name} worst step {t:.1f} us <= {BUDGET_US:.0f} us (1 kHz, 5x margin): "
               + ("met" if t <= BUDGET_US else "NOT met"))
         if t > BUDGET_US:
-            failures.append(f"adaptive-nn worst step {t:.1f} us over the {BUDGET_US:.0f} us budget")
-    else:
-        failures.append("no cost line for adaptive-nn")
+            failures.append(f"{name} worst step {t:.1f} us over the {BUDGET_US:.0f} us budget")
+    if len(nn_runs) != 2:
+        failures.append(f"cost lines for adaptive-nn on {len(nn_runs)} references, expected 2: {nn_runs}")
     with open(os.path.join(arm, "firmware_run.md"), "w") as f:
         f.write(table + "\n")
 

@@ -1,6 +1,7 @@
 // Host test of the firmware source (built with -fno-exceptions -fno-rtti):
-// the timer ISR becomes a loop. Runs the 120 s waypoint-path scenario with each
-// of the five controllers and prints the same summary as the target image
+// the timer ISR becomes a loop. Runs the 120 s scenario with each of the five
+// controllers on each reference (the circle, the waypoint path) and prints
+// the same summary as the target image
 // (target_main.cpp); firmware_stats_ok() holds the claims checked.
 // Usage: firmware_host [PERIODS]   (default: the scenario's 12 000)
 #include <cstdio>
@@ -13,8 +14,8 @@ int main(int argc, char** argv) {
   const long arg = argc > 1 ? std::atol(argv[1]) : long(kScenarioPeriods);
   const std::uint32_t periods = arg > 0 ? std::uint32_t(arg) : kScenarioPeriods;
   bool ok = true;
-  for (std::uint32_t c = 0; c < kControllerCount; ++c) {
-    firmware_init(c);
+  for (std::uint32_t run = 0; run < kReferenceCount * kControllerCount; ++run) {
+    firmware_init(run % kControllerCount, run / kControllerCount);
     for (std::uint32_t k = 0; k < periods; ++k) control_step();
     const bool pass = firmware_stats_ok(g_stats, periods);
     char line[320];

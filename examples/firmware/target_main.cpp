@@ -1,6 +1,7 @@
 // The firmware image's main (Cortex-M4F, run by `make firmware-run` in
-// QEMU): the 120 s waypoint-path scenario with each of the five controllers, one
-// after the other, each period from the SysTick interrupt at 100 Hz as on a
+// QEMU): the 120 s scenario with each of the five controllers on each
+// reference (the circle, the waypoint path), one run after the other, each
+// period from the SysTick interrupt at 100 Hz as on a
 // board, and the same summary as the host build (host_main.cpp) on the
 // semihosting console.
 //
@@ -93,8 +94,8 @@ extern "C" void SysTick_Handler(void) {
 extern "C" int main(void) {
   bool ok = true;
   char line[320];
-  for (std::uint32_t c = 0; c < kControllerCount; ++c) {
-    firmware_init(c);
+  for (std::uint32_t run = 0; run < kReferenceCount * kControllerCount; ++run) {
+    firmware_init(run % kControllerCount, run / kControllerCount);
     g_period = 0;
     const std::uint32_t* const main_sp = stack_pointer();
     paint_stack();
@@ -116,7 +117,8 @@ extern "C" int main(void) {
     print(bits);
     const Spread step = spread(g_step_ticks, kScenarioPeriods), plant = spread(g_plant_ticks, kScenarioPeriods);
     LineWriter cost(line, sizeof line);
-    cost.text("firmware-cost ").text(g_stats.controller).text(" step_ticks_median ").uint(step.median);
+    cost.text("firmware-cost ").text(g_stats.reference).text("/").text(g_stats.controller);
+    cost.text(" step_ticks_median ").uint(step.median);
     cost.text(" step_ticks_max ").uint(step.max).text(" plant_ticks_median ").uint(plant.median);
     cost.text(" plant_ticks_max ").uint(plant.max).text(" isr_stack_bytes ");
     cost.uint(std::uint32_t(main_sp - high_water) * 4u).text(" stack_high_water_bytes ");
