@@ -34,7 +34,11 @@ include(GNUInstallDirs)
 
 # Warnings for our own targets only (never for consumers of the INTERFACE target).
 add_library(backstep_warnings INTERFACE)
+# -Wno-gnu-zero-variadic-macro-arguments: Clang's -Wpedantic flags
+# GoogleTest's own TYPED_TEST_SUITE(Suite, Types), whose optional name
+# generator is a variadic macro argument left empty.
 target_compile_options(backstep_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion-null
+                       $<$<CXX_COMPILER_ID:Clang>:-Wno-gnu-zero-variadic-macro-arguments>
                        $<$<BOOL:${BACKSTEP_WERROR}>:-Werror>)
 if(BACKSTEP_SANITIZE)
   target_compile_options(backstep_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer

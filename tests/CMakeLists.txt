@@ -29,9 +29,10 @@ target_link_libraries(backstep_tests PRIVATE backstep::core backstep::batch back
                       GTest::gtest_main backstep_warnings)
 target_include_directories(backstep_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # -Wno-subobject-linkage: in a unity unit each test file is an included file,
-# and GCC then warns about a TEST_F whose fixture is in an anonymous namespace.
+# and GCC then warns about a TEST_F whose fixture is in an anonymous namespace
+# (Clang has no such warning).
 target_compile_options(backstep_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_checks.hpp
-                       -Wno-subobject-linkage)
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
 target_compile_definitions(backstep_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # The paths only in support/test_paths.cpp: the other units stay the same in
 # every checkout, so ccache shares them between work trees.

@@ -502,10 +502,20 @@ TEST(ConfigAliases, SmallAliasesAreCopies) {
 // address space is capped at 512 MiB (not under AddressSanitizer, which
 // reserves terabytes), so a loader without the cap fails here with
 // bad_alloc in a second instead of taking the machine's memory.
+// GCC says it is under AddressSanitizer with __SANITIZE_ADDRESS__, Clang with
+// __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+#define BACKSTEP_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BACKSTEP_TEST_UNDER_ASAN 1
+#endif
+#endif
+
 TEST(ConfigAliases, AliasBombFailsFastInLittleMemory) {
   const std::string path = backstep::test::source_dir() + "/tests/fuzz/corpus/config/alias_bomb.yaml";
   const auto load_in_little_memory = [&path] {
-#if !defined(__SANITIZE_ADDRESS__)
+#if !defined(BACKSTEP_TEST_UNDER_ASAN)
     const rlim_t cap = rlim_t(512) << 20;
     const rlimit limit{cap, cap};
     if (setrlimit(RLIMIT_AS, &limit) != 0) std::_Exit(3);

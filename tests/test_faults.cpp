@@ -241,7 +241,9 @@ TEST_P(ControllerFaults, ExtremeFiniteInputGivesAFaultOrALimitedCommand) {
 /// v̇_r and ω̇_r are not in the validated set: a non-finite one must still
 /// never give a non-finite or out-of-limit torque.
 TEST_P(ControllerFaults, NonFiniteReferenceRatesNeverGiveABadCommand) {
-  const auto& [type, kind] = GetParam();
+  // Not a structured binding: C++17 lambdas cannot capture one (Clang rejects it).
+  const std::string& type = std::get<0>(GetParam());
+  const ScalarKind kind = std::get<1>(GetParam());
   const auto run = [&](auto zero) {
     using S = decltype(zero);
     const ScenarioConfig sc = paper_scenario("circular");

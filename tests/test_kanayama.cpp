@@ -2,6 +2,7 @@
 
 #include "backstep/kanayama.hpp"
 #include "backstep/rk4.hpp"
+#include "support/lyapunov_testing.hpp"
 
 namespace backstep {
 namespace {
@@ -21,27 +22,19 @@ TYPED_TEST(Kanayama, LyapunovFunctionDecreasesUnderPerfectVelocityTracking) {
     const S vr = S(rng.uniform(0.05, 2)), wr = S(rng.uniform(-2, 2));
     const Vec3<S> q(S(rng.uniform(-2, 2)), S(rng.uniform(-2, 2)), S(rng.uniform(-3, 3)));
     const Vec3<S> qr(q[0] + S(rng.uniform(-1, 1)), q[1] + S(rng.uniform(-1, 1)), S(rng.uniform(-3, 3)));
-    // The law is evaluated in Scalar; the motion over ±h is integrated in
-    // double so the finite difference measures the law, not float round-off.
+    // The law is evaluated in Scalar; the motion is integrated in double.
     const Vec3<S> e = tracking_error(qr, q);
     const Vec2<double> vc = kanayama_law(e, vr, wr, k).template cast<double>();
-    const Vec3<double> qd = q.template cast<double>(), qrd = qr.template cast<double>();
-    const double h = 1e-5;
-    const auto robot = [&](double, const Vec3<double>& x) { return pose_rate(x, vc); };
-    const auto refm = [&](double, const Vec3<double>& x) { return pose_rate(x, Vec2<double>(vr, wr)); };
-    const auto V = [&](double hh) {
-      const Vec3<double> a = rk4_step(robot, 0.0, qd, hh), b = rk4_step(refm, 0.0, qrd, hh);
-      return kanayama_lyapunov(tracking_error(b, a), double(k.k_y));
-    };
-    const double Vdot_fd = (V(h) - V(-h)) / (2 * h);
+    const auto m = test::kanayama_lyapunov_along_motion(q.template cast<double>(), qr.template cast<double>(), vc,
+                                                        double(vr), double(wr), double(k.k_y));
     const double Vdot = -double(k.k_x * e[0] * e[0]) - double(vr * k.k_theta * std::sin(e[2]) * std::sin(e[2]) / k.k_y);
     const double tol = std::is_same<S, double>::value ? 1e-6 : 1e-3;
     // The measured rate (of the motion the law commands) is the formula's,
     // and so is never positive; the formula alone is ≤ 0 by construction.
-    EXPECT_NEAR(Vdot_fd, Vdot, tol * (1 + std::abs(Vdot))) << i;
-    EXPECT_LE(Vdot_fd, tol * (1 + std::abs(Vdot))) << i;
+    EXPECT_NEAR(m.rate, Vdot, tol * (1 + std::abs(Vdot))) << i;
+    EXPECT_LE(m.rate, tol * (1 + std::abs(Vdot))) << i;
     if (Vdot < -1e-3) {
-      EXPECT_LT(V(h), V(0));
+      EXPECT_LT(m.value_at_h, m.value);
       ++checked;
     }
   }

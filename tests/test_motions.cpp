@@ -7,6 +7,7 @@
 
 #include "backstep/rk4.hpp"
 #include "backstep/scenario.hpp"
+#include "support/lyapunov_testing.hpp"
 
 namespace backstep {
 namespace {
@@ -37,24 +38,15 @@ TYPED_TEST(Motions, LyapunovDecreasesForBothSignsOfTheReferenceSpeed) {
     const Vec3<S> qr(q[0] + S(rng.uniform(-1, 1)), q[1] + S(rng.uniform(-1, 1)), S(rng.uniform(-3, 3)));
     const Vec3<S> e = tracking_error(qr, q);
     const Vec2<double> vc = kanayama_law(e, vr, wr, k).template cast<double>();
-    const Vec3<double> qd = q.template cast<double>(), qrd = qr.template cast<double>();
-    const double h = 1e-4;
-    const auto robot = [&](double, const Vec3<double>& x) { return pose_rate(x, vc); };
-    const auto refm = [&](double, const Vec3<double>& x) { return pose_rate(x, Vec2<double>(double(vr), double(wr))); };
-    const auto V = [&](double hh) {
-      const Vec3<double> a = rk4_step(robot, 0.0, qd, hh), b = rk4_step(refm, 0.0, qrd, hh);
-      return kanayama_lyapunov(tracking_error(b, a), double(k.k_y));
-    };
-    // Fourth-order central difference: ω_c reaches tens of rad/s on these
-    // random states, where the second-order stencil's h² V''' is ~1e-6.
-    const double Vdot_fd = (V(-2 * h) - 8 * V(-h) + 8 * V(h) - V(2 * h)) / (12 * h);
+    const auto m = test::kanayama_lyapunov_along_motion(q.template cast<double>(), qr.template cast<double>(), vc,
+                                                        double(vr), double(wr), double(k.k_y));
     const double se = std::sin(double(e[2]));
     const double Vdot = -double(k.k_x) * double(e[0]) * double(e[0]) -
                         std::abs(double(vr)) * double(k.k_theta) * se * se / double(k.k_y);
     const double tol = std::is_same<S, double>::value ? 1e-6 : 1e-3;
-    EXPECT_NEAR(Vdot_fd, Vdot, tol * (1 + std::abs(Vdot))) << i << " v_r = " << vr;
+    EXPECT_NEAR(m.rate, Vdot, tol * (1 + std::abs(Vdot))) << i << " v_r = " << vr;
     if (Vdot < -1e-3) {
-      EXPECT_LT(V(h), V(0)) << i << " v_r = " << vr;
+      EXPECT_LT(m.value_at_h, m.value) << i << " v_r = " << vr;
       ++checked[i % 2];
     }
   }
