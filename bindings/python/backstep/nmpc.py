@@ -41,7 +41,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["NmpcSolver", "NmpcPlan", "simulate_nmpc"]
+__all__ = ["NmpcDriver", "NmpcSolver", "NmpcPlan", "simulate_nmpc"]
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -179,8 +179,9 @@ class NmpcSolver:
                         int(stats.get("iter_count", -1)), seconds)
 
 
-class _Driver:
-    """plan(ref, measured) for ScenarioRun.drive: a solve every h from what the controller measured."""
+class NmpcDriver:
+    """plan(ref, measured) for ScenarioRun.drive (and the MuJoCo loop's planner): a solve every h from what
+    the controller measured. ``run`` needs ``reference(t)`` and ``time``, as ScenarioRun has."""
 
     def __init__(self, run: Any, solver: NmpcSolver):
         self.run = run
@@ -192,6 +193,7 @@ class _Driver:
         self.next_solve = 0.0
 
     def reference_window(self, t: float):
+        """The horizon's reference from t: the poses at the ends of its steps and the (v_r, w_r) of each."""
         n, h = self.solver.horizon, self.solver.step
         poses = np.empty((n, 3))
         inputs = np.empty((n, 2))
@@ -202,6 +204,8 @@ class _Driver:
         return poses, inputs
 
     def plan(self, ref: Any, measured: np.ndarray):
+        """The command for this period: a new solve every h (its first input), the same command between
+        solves; None after a failed solve (the caller holds its last command)."""
         t = self.run.time
         if self.last is None:
             self.last = np.array(measured[3:5], dtype=float)  # the wheel loop starts from the measured velocity
@@ -246,7 +250,7 @@ def simulate_nmpc(cfg: _core.ScenarioConfig, *, scalar: str = "double"):
         raise ValueError(f"controller.nmpc.step = {settings.step:g}: expected a whole multiple of "
                          f"simulation.control_period = {cfg.control_period:g}")
     run = _core.ScenarioRun(cfg, "nmpc")
-    driver = _Driver(run, NmpcSolver(settings, cfg.controller.backstepping.limits))
+    driver = NmpcDriver(run, NmpcSolver(settings, cfg.controller.backstepping.limits))
     run.drive(driver.plan)
     result = SimulationResult(run)
     result.solver = _summary(driver.plans, driver.held_periods)

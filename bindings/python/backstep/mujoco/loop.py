@@ -123,7 +123,7 @@ class _Planner:
     engine's state, as backstep.simulate's ScenarioRun.drive asks it on the plant."""
 
     def __init__(self, cfg: _core.ScenarioConfig, ctrl: _core.ExternalCommandController, trajectory) -> None:
-        from ..nmpc import NmpcSolver, _Driver
+        from ..nmpc import NmpcDriver, NmpcSolver
 
         if not hasattr(ctrl, "set_command"):
             raise ValueError(f"{cfg.name}: nmpc wrapped in a pose filter, latency compensation or watchdog is not "
@@ -133,7 +133,7 @@ class _Planner:
         if settings.periods_per_solve(cfg.control_period) == 0:
             raise ValueError(f"controller.nmpc.step = {settings.step:g}: expected a whole multiple of "
                              f"simulation.control_period = {cfg.control_period:g}")
-        self.driver = _Driver(self, NmpcSolver(settings, cfg.controller.backstepping.limits))
+        self.driver = NmpcDriver(self, NmpcSolver(settings, cfg.controller.backstepping.limits))
 
     def set_command(self, t: float, ref, state: np.ndarray) -> None:
         self.time = t
