@@ -33,6 +33,11 @@ motions:                        # the motions a robot really makes (docs/theory.
   - motions/stop_at_pose_reverse.yaml
   - motions/blackout.yaml
 
+benchmark: benchmark            # the adaptive controllers beyond the paper's four: config/benchmark/'s
+                                # paths (figure-eights, circles, S-curves, lane changes, stops,
+                                # splines) and the scenarios above, fixed vs adaptive-exact and
+                                # adaptive-nn, both tuner variants, both gain sets: a section of report.md
+
 overrides: {}                   # applied to every run first, e.g. {duration: 5} for a quick look
 
 mujoco: true                    # every run again on MuJoCo beside the plant, when backstep.mujoco's

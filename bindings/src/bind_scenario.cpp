@@ -1,12 +1,14 @@
 // Scenarios: the ScenarioConfig struct, the YAML loader, runs of the closed
 // loop with their log exposed as a numpy view, and ConfigError.
 #include <exception>
+#include <stdexcept>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <type_traits>
 #include <vector>
 
+#include "backstep/closed_loop_sensitivity.hpp"
 #include "backstep/scenario.hpp"
 #include "backstep_io/config_loader.hpp"
 #include "backstep_io/output.hpp"
@@ -347,6 +349,68 @@ void bind_log_layout(py::module_& m) {
   m.attr("log_columns") = py::int_(kLogColumns);
 }
 
+// An adaptive run, period by period: the sensitivity G its tuner used and
+// the plant's G_cl at the same input (closed_loop_sensitivity.hpp). G of
+// period k is the source's G read after step k + 1 (the direct model's
+// Jacobian at period k's input), G_cl at period k's start.
+py::dict sensitivity_trace(const ScenarioConfig& sc, const std::string& type, S h) {
+  ScenarioRun<S> run(sc, type);
+  const SimulationParams<S> sp = sc.simulation_params<S>();
+  if (!sp.sensors.ideal())
+    throw std::invalid_argument("sensitivity_trace: sensors: expected the ideal loop (no noise, delay, "
+                                "quantisation or dropout): G_cl is of the true state");
+  if (run.plant().params().actuator.active())
+    throw std::invalid_argument("sensitivity_trace: plant.actuator: expected no motor model (the wheel loop's "
+                                "torque applied as it is)");
+  const Controller<S>* c = &run.controller();
+  while (const auto* w = dynamic_cast<const ControllerWrapper<S>*>(c)) c = &w->inner();
+  using Nn = AdaptiveBacksteppingController<S, DirectModel<S>>;
+  using Exact = AdaptiveBacksteppingController<S, KinematicSensitivity<S>>;
+  const auto* nn = dynamic_cast<const Nn*>(c);
+  const auto* exact = dynamic_cast<const Exact*>(c);
+  if (!nn && !exact)
+    throw std::invalid_argument("sensitivity_trace: controller '" + type + "': expected adaptive-nn or adaptive-exact");
+  const BacksteppingCore<S>& core = nn ? nn->core() : exact->core();
+  if (core.params().physical.enabled)
+    throw std::invalid_argument("sensitivity_trace: controller.limits.physical: expected off (its clip is not "
+                                "in G_cl)");
+  const auto learned = [&](S dt) { return nn ? nn->source().sensitivity(dt) : exact->source().sensitivity(dt); };
+  Simulation<S>& sim = run.simulation();
+  const S T = sp.control_period;
+  const std::size_t n = std::size_t(std::max<long>(sp.periods() - 1, 0));
+  py::array_t<S> t{py::ssize_t(n)}, G(std::vector<py::ssize_t>{py::ssize_t(n), 3, 2}),
+      G_cl(std::vector<py::ssize_t>{py::ssize_t(n), 3, 2});
+  auto tt = t.mutable_unchecked<1>();
+  auto g = G.mutable_unchecked<3>();
+  auto gc = G_cl.mutable_unchecked<3>();
+  Mat32<S> pending = Mat32<S>::Zero();
+  long faults = 0;
+  for (std::size_t k = 0; !sim.done(); ++k) {
+    const PlantState<S> x = sim.state();
+    const WheelPd<S> pd = core.wheel_pd();  // before the period's step
+    sim.step();
+    if (k > 0 && k - 1 < n) {  // the source's G of period k - 1
+      const Mat32<S> Gk = learned(T);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 2; ++j) g(k - 1, i, j) = Gk(i, j), gc(k - 1, i, j) = pending(i, j);
+    }
+    if (k < n) {
+      const LogRow<S>& row = sim.log().back();
+      tt(k) = row.t;
+      if (is_fault(closed_loop_sensitivity(run.plant(), pd, core.params().geometry, x, V2(row.v_c, row.omega_c),
+                                           row.t, T, sp.substeps, h, pending)))
+        ++faults;
+    }
+  }
+  py::dict out;
+  out["t"] = t;
+  out["learned"] = G;
+  out["closed_loop"] = G_cl;
+  out["kinematic"] = Mat32<S>(kinematic_sensitivity<S>(T));
+  out["faults"] = faults;
+  return out;
+}
+
 }  // namespace
 
 void bind_scenario(py::module_& m) {
@@ -354,6 +418,13 @@ void bind_scenario(py::module_& m) {
   bind_config(m);
   bind_run<double>(m, "ScenarioRun", "double");  // ScenarioRunFloat: bind_run_float.cpp
   bind_log_layout(m);
+  m.def("sensitivity_trace", &sensitivity_trace, py::arg("config"), py::arg("controller") = "adaptive-nn",
+        py::arg("h") = 1e-3,
+        "An adaptive controller's run, period by period: the sensitivity G = T_e dDq/d[v_c, w_c] its tuner used "
+        "(adaptive-nn: the direct model's Jacobian; adaptive-exact: the kinematic G) and the plant's own G_cl "
+        "at the same state and command, by central differences (step h) of one period through a copy of the "
+        "wheel loop and the plant. Returns a dict: t (n,), learned and closed_loop (n, 3, 2), kinematic (3, 2), "
+        "faults (periods whose differences faulted). The ideal loop only: ValueError names the key otherwise.");
 }
 
 }  // namespace backstep::python

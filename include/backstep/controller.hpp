@@ -152,6 +152,9 @@ class BacksteppingCore {
   const KanayamaOutput<Scalar>& kinematic_output() const noexcept { return kin_; }
   /// The wheel loop's output of the last step (torque, wheel-speed error).
   const WheelPdOutput<Scalar>& wheel_output() const noexcept { return pd_out_; }
+  /// The wheel loop itself, with its derivative history (a copy of it steps
+  /// the same loop elsewhere, e.g. closed_loop_sensitivity()).
+  const WheelPd<Scalar>& wheel_pd() const noexcept { return pd_; }
 
  private:
   static Status fail(ControlOutput<Scalar>& out, Status s) noexcept { return fault_output(out, s); }

@@ -163,3 +163,45 @@ def test_motions_entries_must_be_files(tmp_path, scenarios):
     bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\nmotions: 3\n")
     with pytest.raises(backstep.ConfigError, match="motions: expected a list"):
         load_comparison(str(bad))
+
+
+def test_benchmark_section_from_the_runs(tmp_path, repo, scenarios):
+    """compare's benchmark: key runs the generalisation study on the directory's paths and the
+    comparison's own scenarios (family 'paper'), with the comparison's overrides, into report.md."""
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    for name in ("circle_r1_cw.yaml", "s_curve_1mps.yaml"):  # no waypoint file beside them
+        (bench / name).write_text((repo / "config" / "benchmark" / name).read_text())
+    (tmp_path / "robot.yaml").write_text((repo / "config" / "robot.yaml").read_text())  # their ../robot.yaml
+    cfg = tmp_path / "cmp.yaml"
+    cfg.write_text(f"scenarios: [{scenarios / 'circular.yaml'}]\ncontrollers: [fixed]\nbenchmark: bench\n"
+                   "overrides: {duration: 4}\n")
+    config = load_comparison(str(cfg))
+    summary = run_comparison(config, str(tmp_path / "out"), jobs=1, figures=False)
+    rows = summary["benchmark"]["rows"]
+    # 3 scenarios x 2 gain sets x (fixed + 2 variants x 2 adaptive controllers)
+    assert len(rows) == 3 * 2 * 5
+    assert {r["family"] for r in rows} == {"circle", "s-curve", "paper"}
+    fixed = [r for r in rows if r["controller"] == "fixed" and r["scenario"] == "circular" and r["gains"] == "paper"]
+    assert fixed[0]["iae"] == pytest.approx(backstep.simulate(scenarios / "circular.yaml", "fixed",
+                                                              {"duration": 4}).metrics["position_iae_m_s"])
+    text = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    assert "## Beyond the paper's four paths" in text and "`bench` in 2 families" in text
+    for label in ("design set", "the paper's four", "adaptive-nn (normalised)", "| circle_r1_cw | circle |"):
+        assert label in text, label
+
+
+def test_benchmark_must_be_a_directory_of_scenarios(tmp_path, scenarios):
+    bad = tmp_path / "bad.yaml"
+    for value, message in (("nowhere", "benchmark: nowhere: no such directory"),
+                           ("3", "benchmark: expected a directory"),
+                           ("empty", "benchmark: empty: no .yaml scenario files")):
+        (tmp_path / "empty").mkdir(exist_ok=True)
+        bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\nbenchmark: {value}\n")
+        with pytest.raises(backstep.ConfigError, match=message):
+            load_comparison(str(bad))
+    (tmp_path / "unlabelled").mkdir()
+    (tmp_path / "unlabelled" / "a.yaml").write_text("duration: 1\n")
+    bad.write_text(f"scenarios: [{scenarios / 'linear.yaml'}]\nbenchmark: unlabelled\n")
+    with pytest.raises(backstep.ConfigError, match="benchmark: .*a.yaml: expected '# family: NAME'"):
+        load_comparison(str(bad))

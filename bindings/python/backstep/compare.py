@@ -56,6 +56,8 @@ class ComparisonConfig:
     overrides: List[str] = field(default_factory=list)  # applied to every run, before the gain set's
     mujoco: bool = False  # also every run on MuJoCo (backstep.mujoco), when it is installed
     motions: List[str] = field(default_factory=list)  # scenario files of the motions section (absolute)
+    benchmark: Optional[str] = None  # directory of benchmark paths (absolute), for the generalisation section
+    benchmark_display: str = ""  # as the config names it
 
 
 def _fail(path: str, message: str) -> NoReturn:
@@ -77,7 +79,8 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
         _fail(path, f"not valid YAML: {str(e).splitlines()[0]}")
     if not isinstance(data, Mapping):
         _fail(path, "expected a map with scenarios:, controllers: and gain_sets:")
-    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides", "mujoco", "motions"}
+    known = {"title", "scenarios", "extra_scenarios", "controllers", "gain_sets", "overrides", "mujoco", "motions",
+             "benchmark"}
     unknown = sorted(set(data) - known)
     if unknown:
         _fail(path, f"unknown key {unknown[0]!r}; expected one of {', '.join(sorted(known))}")
@@ -104,6 +107,21 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
         if not os.path.isfile(full):
             _fail(path, f"motions: {s}: no such file (looked for {full})")
         motion_paths.append(full)
+    benchmark = data.get("benchmark")
+    benchmark_dir: Optional[str] = None
+    if benchmark is not None:
+        if not isinstance(benchmark, str):
+            _fail(path, "benchmark: expected a directory of benchmark scenario files (relative to the config)")
+        benchmark_dir = os.path.normpath(os.path.join(base, benchmark))
+        if not os.path.isdir(benchmark_dir):
+            _fail(path, f"benchmark: {benchmark}: no such directory (looked for {benchmark_dir})")
+        from .generalisation import benchmark_files
+
+        try:
+            if not benchmark_files(benchmark_dir):
+                _fail(path, f"benchmark: {benchmark}: no .yaml scenario files in {benchmark_dir}")
+        except ValueError as e:
+            _fail(path, f"benchmark: {e}")
 
     from . import controller_types
 
@@ -138,7 +156,7 @@ def load_comparison(path: str, extra_overrides: Sequence[str] = ()) -> Compariso
     if not isinstance(data.get("mujoco", False), bool):
         _fail(path, "mujoco: expected true or false")
     return ComparisonConfig(os.path.abspath(path), str(title), scenarios, controllers, gain_sets, overrides,
-                            data.get("mujoco", False), motion_paths)
+                            data.get("mujoco", False), motion_paths, benchmark_dir, benchmark or "")
 
 
 @dataclass
@@ -361,6 +379,8 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
         from .report_motions import motion_runs
 
         summary["motions"] = motion_runs(config.motions, config.controllers, config.overrides, out_dir, figures, echo)
+    if config.benchmark:
+        summary["benchmark"] = _benchmark_runs(config, out_dir if figures else None, echo)
     if config.mujoco:
         summary["mujoco"] = _engine_runs(config, out_dir, jobs, echo)
     summary["seconds"] = time.perf_counter() - t0
@@ -371,6 +391,23 @@ def run_comparison(config: ComparisonConfig, out_dir: str, jobs: int = 2, figure
     if html:
         write_report_html(summary, results, os.path.join(out_dir, "report.html"))
     return summary
+
+
+def _benchmark_runs(config: ComparisonConfig, figure_dir: Optional[str], echo: Any) -> Dict[str, Any]:
+    """The generalisation study (backstep.generalisation) on the benchmark directory's paths and the
+    comparison's own scenarios (family 'paper'), with the comparison's overrides; and the learnt
+    sensitivity against the plant's, its figure into figure_dir/sensitivity.png."""
+    from .generalisation import benchmark_files, run_study, sensitivity_study
+
+    scenarios = benchmark_files(config.benchmark or "")
+    scenarios += [{"path": sc.path, "name": os.path.splitext(os.path.basename(sc.path))[0], "family": "paper",
+                   "held_out": False} for sc in config.scenarios if not sc.extra]
+    t0 = time.perf_counter()
+    rows = run_study(scenarios=scenarios, base_overrides=config.overrides)
+    sensitivity = sensitivity_study(config.benchmark or "", figure_dir, config.overrides)
+    if echo:
+        echo(f"compare: benchmark paths: {len(rows)} runs in {time.perf_counter() - t0:.1f} s")
+    return {"dir": config.benchmark_display, "rows": rows, "sensitivity": sensitivity}
 
 
 def _engine_runs(config: ComparisonConfig, out_dir: str, jobs: int, echo: Any) -> Optional[Dict[str, Any]]:

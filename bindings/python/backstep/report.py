@@ -442,6 +442,9 @@ def render_report(summary: Dict[str, Any]) -> str:
     from .report_motions import motions_section
 
     lines += motions_section(summary)
+    from .generalisation import report_section
+
+    lines += report_section(summary.get("benchmark") or {})
 
     for sc in ix.scenarios:
         lines.append(f"## Scenario `{sc}`" + (" (beyond the paper)" if sc in ix.extra else ""))
