@@ -28,8 +28,9 @@ Status closed_loop_sensitivity(const Plant<Scalar>& plant, const WheelPd<Scalar>
                                const PlantState<Scalar>& x, const Vec2<Scalar>& command, Scalar t, Scalar dt,
                                int substeps, Scalar h, Mat32<Scalar>& G) noexcept {
   G.setZero();
-  if (!valid_dt(dt) || !(h > Scalar(0)) || !std::isfinite(h)) return Status::fault_invalid_dt;
-  if (!all_finite(x) || !all_finite(command)) return Status::fault_invalid_input;
+  if (!valid_dt(dt)) return Status::fault_invalid_dt;
+  if (!(h > Scalar(0)) || !std::isfinite(h) || !all_finite(x) || !all_finite(command))
+    return Status::fault_invalid_input;
   const Vec3<Scalar> start = x.template head<3>();
   const Vec2<Scalar> wheel_meas = body_to_wheel(geometry, Vec2<Scalar>(x.template tail<2>()));
   Status status = Status::ok;

@@ -22,6 +22,7 @@ import re
 from typing import Any, Dict, List, Optional, Sequence
 
 from ._study import write_study
+from ._yaml import override_strings
 
 __all__ = ["CONTROLLERS", "GAIN_SETS", "NORMALISED", "PAPER_SCENARIOS", "VARIANTS", "benchmark_files",
            "benchmark_scenarios", "cuts", "describe_variants", "family_tables", "report_section", "run_study",
@@ -91,8 +92,8 @@ def run_study(config_dir: str = "config", scenarios: Optional[Sequence[Dict[str,
     for sc in scenarios if scenarios is not None else benchmark_scenarios(config_dir):
         for gains, gain_overrides in GAIN_SETS.items():
             for controller, variant, tuner in runs:
-                r = simulate(sc["path"], controller, list(base_overrides) +
-                             [f"{k}={v}" for k, v in {**gain_overrides, **tuner}.items()])
+                r = simulate(sc["path"], controller,
+                             list(base_overrides) + override_strings({**gain_overrides, **tuner}))
                 log = r.log
                 rows.append({"scenario": sc["name"], "family": sc["family"], "held_out": sc["held_out"],
                              "gains": gains, "controller": controller, "variant": variant,
@@ -195,8 +196,7 @@ def sensitivity_study(directory: str, out_dir: Optional[str] = None,
     if not os.path.isfile(path):
         return None
     res = sensitivity.study(path, GAIN_SETS["detuned"], NORMALISED, base_overrides)
-    exact = sensitivity.trace(path, "adaptive-exact", list(base_overrides) +
-                              [f"{k}={v}" for k, v in GAIN_SETS["detuned"].items()])
+    exact = sensitivity.trace(path, "adaptive-exact", list(base_overrides) + override_strings(GAIN_SETS["detuned"]))
     res["summary"]["adaptive-exact, kinematic G"] = sensitivity.summarise(exact, False)
     figure = None
     if out_dir:

@@ -22,6 +22,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence
 import numpy as np
 
 from . import _core
+from ._yaml import override_strings
 from .simulate import scenario_config
 
 __all__ = ["cosine", "sensitivity_figure", "study", "summarise", "trace", "used"]
@@ -117,7 +118,7 @@ def study(scenario: Any, gain_overrides: Mapping[str, Any], normalised_overrides
     """adaptive-nn before (the paper's step) and after (the normalised step) and adaptive-exact on one
     scenario: the traces and their summaries."""
     def run(controller: str, extra: Mapping[str, Any]) -> Dict[str, Any]:
-        ov = list(base_overrides) + [f"{k}={v}" for k, v in {**gain_overrides, **extra}.items()]
+        ov = list(base_overrides) + override_strings({**gain_overrides, **extra})
         return trace(scenario, controller, ov)
 
     runs = {"adaptive-nn, paper's step (before)": {"trace": run("adaptive-nn", {}), "normalised": False},
