@@ -327,17 +327,26 @@ RunList build_paper_runs() {
 }
 
 /// Building the 12 runs: adaptive-nn pre-trains its network on an
-/// identification run of the plant at construction.
-void BM_PaperConstruct(benchmark::State& st) {
+/// identification run of the plant at construction (`kept`: the process's
+/// pre-trained models kept from the iteration before, as for every run of
+/// a robot after its first; else forgotten, the first run's cost).
+void BM_PaperConstruct(benchmark::State& st, bool kept) {
   for (auto _ : st) {
+    if (!kept) bs::pretrained_models<double>().clear();
     RunList runs = build_paper_runs();
     benchmark::DoNotOptimize(runs.data());
   }
 }
-BENCHMARK(BM_PaperConstruct)->Name("Paper/construct(4 scenarios x 3 controllers)")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperConstruct, first, false)
+    ->Name("Paper/construct(4 scenarios x 3 controllers)")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperConstruct, kept, true)
+    ->Name("Paper/construct(4 scenarios x 3 controllers, pre-trained models kept)")
+    ->Unit(benchmark::kMillisecond);
 
 void BM_ConstructOne(benchmark::State& st, std::string type) {
   for (auto _ : st) {
+    bs::pretrained_models<double>().clear();  // a robot's first run
     bs::ScenarioRun<double> run(circular(), type);
     benchmark::DoNotOptimize(&run);
   }

@@ -1,3 +1,9 @@
+#include <functional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "test_support.hpp"
 
 #include "backstep/scenario.hpp"
@@ -185,6 +191,171 @@ TEST(DirectModel, IdentifiedSensitivityOfAKnownPlantIsWithinTenPercent) {
     EXPECT_NEAR(G(1, 1), Gt(1, 1), 0.10 * Gt(2, 1)) << nu.transpose();
   }
   std::printf("known plant: worst relative error of the main entries %.3f\n", worst);
+}
+
+// A model's weights and parameters as text: equal texts, equal models.
+std::string signature(const DirectModel<double>& m) {
+  std::ostringstream o;
+  o.precision(17);
+  const DirectModelParams<double>& p = m.params();
+  o << m.net().V() << '\n'
+    << m.net().W() << '\n'
+    << p.seed << ' ' << p.init_scale << ' ' << p.training.learning_rate << ' ' << p.training.momentum << ' '
+    << p.training.weight_decay << ' ' << p.training.gradient_clip << ' ' << p.speed_scale << ' ' << p.turn_scale
+    << ' ' << p.online << ' ' << p.warmup_periods << ' ' << p.dead_zone.transpose();
+  return o.str();
+}
+
+// A short pre-training (1 s of excitation, 2 epochs), for the cache tests.
+ScenarioConfig quick_pretraining() {
+  ScenarioConfig s = paper_scenario("circular");
+  s.controller.excitation.duration = 1.0;
+  s.controller.excitation.epochs = 2;
+  return s;
+}
+
+// The kept models are keyed on everything the training reads: a scenario
+// that differs from one already kept in any one of those inputs gets the
+// model its own training gives, not the kept one. A key missing a field
+// fails here for that field (each change is checked to change the model).
+TEST(PretrainedModels, AChangeOfAnyTrainingInputIsANewModel) {
+  using Change = std::function<void(ScenarioConfig&)>;
+  const std::vector<std::pair<const char*, Change>> changes = {
+      {"direct_model.seed", [](ScenarioConfig& s) { s.controller.direct_model.seed = 5; }},
+      {"direct_model.init_scale", [](ScenarioConfig& s) { s.controller.direct_model.init_scale = 0.7; }},
+      {"direct_model.learning_rate", [](ScenarioConfig& s) { s.controller.direct_model.training.learning_rate = 0.2; }},
+      {"direct_model.momentum", [](ScenarioConfig& s) { s.controller.direct_model.training.momentum = 0.5; }},
+      {"direct_model.weight_decay", [](ScenarioConfig& s) { s.controller.direct_model.training.weight_decay = 1e-3; }},
+      {"direct_model.gradient_clip", [](ScenarioConfig& s) { s.controller.direct_model.training.gradient_clip = 0.1; }},
+      {"direct_model.speed_scale", [](ScenarioConfig& s) { s.controller.direct_model.speed_scale = 1.2; }},
+      {"direct_model.turn_scale", [](ScenarioConfig& s) { s.controller.direct_model.turn_scale = 3.0; }},
+      {"direct_model.online", [](ScenarioConfig& s) { s.controller.direct_model.online = false; }},
+      {"direct_model.warmup_periods", [](ScenarioConfig& s) { s.controller.direct_model.warmup_periods = 7; }},
+      {"direct_model.dead_zone", [](ScenarioConfig& s) { s.controller.direct_model.dead_zone[1] = 0.01; }},
+      {"plant.robot.chassis_mass", [](ScenarioConfig& s) { s.plant.robot.chassis_mass *= 1.3; }},
+      {"plant.robot.chassis_inertia", [](ScenarioConfig& s) { s.plant.robot.chassis_inertia *= 1.3; }},
+      {"plant.robot.wheel_mass", [](ScenarioConfig& s) { s.plant.robot.wheel_mass *= 1.3; }},
+      {"plant.robot.wheel_spin_inertia", [](ScenarioConfig& s) { s.plant.robot.wheel_spin_inertia *= 0.7; }},
+      {"plant.robot.wheel_diameter_inertia", [](ScenarioConfig& s) { s.plant.robot.wheel_diameter_inertia *= 1.3; }},
+      {"plant.robot.wheel_radius", [](ScenarioConfig& s) { s.plant.robot.wheel_radius *= 1.1; }},
+      {"plant.robot.half_track", [](ScenarioConfig& s) { s.plant.robot.half_track *= 1.1; }},
+      {"plant.robot.com_offset", [](ScenarioConfig& s) { s.plant.robot.com_offset += 0.05; }},
+      {"plant.friction.viscous", [](ScenarioConfig& s) { s.plant.friction.viscous += 0.2; }},
+      {"plant.disturbance.bias", [](ScenarioConfig& s) { s.plant.disturbance.bias[0] += 0.3; }},
+      // The terms that act only together: each change on top of the one before (+).
+      {"plant.disturbance.amplitude", [](ScenarioConfig& s) {
+         s.plant.disturbance.amplitude[1] = 0.3;
+         s.plant.disturbance.frequency = 1.0;
+       }},
+      {"+plant.disturbance.frequency", [](ScenarioConfig& s) { s.plant.disturbance.frequency = 2.0; }},
+      {"+plant.disturbance.amplitude", [](ScenarioConfig& s) { s.plant.disturbance.amplitude[1] = 0.5; }},
+      {"+plant.disturbance.phase", [](ScenarioConfig& s) { s.plant.disturbance.phase[1] = 1.0; }},
+      {"plant.disturbance.noise", [](ScenarioConfig& s) { s.plant.disturbance.noise[0] = 0.2; }},
+      {"+plant.disturbance.noise_seed", [](ScenarioConfig& s) { s.plant.disturbance.noise_seed += 1; }},
+      {"plant.disturbance.step", [](ScenarioConfig& s) {
+         s.plant.disturbance.step_time = 0.3;
+         s.plant.disturbance.step_duration = 0.2;
+         s.plant.disturbance.step_torque << 1.0, -1.0;
+       }},
+      {"+plant.disturbance.step_time", [](ScenarioConfig& s) { s.plant.disturbance.step_time = 0.4; }},
+      {"+plant.disturbance.step_duration", [](ScenarioConfig& s) { s.plant.disturbance.step_duration = 0.3; }},
+      {"+plant.disturbance.step_torque", [](ScenarioConfig& s) { s.plant.disturbance.step_torque[0] = 0.5; }},
+      {"plant.actuator.time_constant", [](ScenarioConfig& s) { s.plant.actuator.time_constant = 0.02; }},
+      {"plant.actuator.stall_torque", [](ScenarioConfig& s) {
+         s.plant.actuator.stall_torque = 3;
+         s.plant.actuator.no_load_speed = 15;
+       }},
+      {"+plant.actuator.stall_torque", [](ScenarioConfig& s) { s.plant.actuator.stall_torque = 4; }},
+      {"+plant.actuator.no_load_speed", [](ScenarioConfig& s) { s.plant.actuator.no_load_speed = 12; }},
+      {"wheel_pd.kp", [](ScenarioConfig& s) { s.controller.backstepping.wheel_pd.kp[0] *= 0.5; }},
+      {"wheel_pd.kd", [](ScenarioConfig& s) { s.controller.backstepping.wheel_pd.kd[1] += 0.5; }},
+      {"wheel_pd.derivative_filter", [](ScenarioConfig& s) {
+         s.controller.backstepping.wheel_pd.derivative_filter = 0.05;
+       }},
+      {"wheel_pd.torque_max", [](ScenarioConfig& s) { s.controller.backstepping.wheel_pd.torque_max = 0.5; }},
+      {"+wheel_pd.curvature_keeping", [](ScenarioConfig& s) {
+         s.controller.backstepping.wheel_pd.curvature_keeping = !s.controller.backstepping.wheel_pd.curvature_keeping;
+       }},
+      {"robot.wheel_radius", [](ScenarioConfig& s) { s.robot.wheel_radius *= 1.1; }},
+      {"robot.half_track", [](ScenarioConfig& s) { s.robot.half_track *= 1.1; }},
+      {"control_period", [](ScenarioConfig& s) { s.control_period = 0.02; }},
+      {"substeps", [](ScenarioConfig& s) { s.substeps = 3; }},
+      {"excitation.duration", [](ScenarioConfig& s) { s.controller.excitation.duration = 1.5; }},
+      {"excitation.speed_amplitude", [](ScenarioConfig& s) { s.controller.excitation.speed_amplitude = 0.5; }},
+      {"excitation.turn_amplitude", [](ScenarioConfig& s) { s.controller.excitation.turn_amplitude = 0.5; }},
+      {"excitation.hold_min", [](ScenarioConfig& s) { s.controller.excitation.hold_min = 0.2; }},
+      {"excitation.hold_max", [](ScenarioConfig& s) { s.controller.excitation.hold_max = 0.3; }},
+      {"excitation.seed", [](ScenarioConfig& s) { s.controller.excitation.seed += 1; }},
+      {"excitation.epochs", [](ScenarioConfig& s) { s.controller.excitation.epochs = 3; }},
+      {"excitation.learning_rate", [](ScenarioConfig& s) { s.controller.excitation.learning_rate = 0.05; }},
+  };
+  const ScenarioConfig base = quick_pretraining();
+  const std::string base_model = signature(make_direct_model<double>(base));  // kept now
+  ScenarioConfig previous = base;
+  std::string previous_model = base_model;
+  for (const auto& [name, change] : changes) {
+    const bool on_previous = name[0] == '+';
+    ScenarioConfig s = on_previous ? previous : base;
+    change(s);
+    const std::string trained = signature(train_direct_model<double>(s));
+    ASSERT_NE(trained, on_previous ? previous_model : base_model)
+        << name << " does not change the trained model: the check proves nothing";
+    EXPECT_EQ(signature(make_direct_model<double>(s)), trained) << name << " is missing from pretraining_key()";
+    previous = s;
+    previous_model = trained;
+  }
+}
+
+TEST(PretrainedModels, OneTrainingAKeyAndTheReportKept) {
+  ScenarioConfig s = quick_pretraining();
+  s.controller.excitation.seed = 1234;  // a key no other test keeps
+  const long before = pretrained_models<double>().trainings();
+  IdentificationReport fresh, first, second;
+  const DirectModel<double> trained = train_direct_model<double>(s, &fresh);
+  const DirectModel<double> a = make_direct_model<double>(s, &first);
+  const DirectModel<double> b = make_direct_model<double>(s, &second);
+  EXPECT_EQ(pretrained_models<double>().trainings() - before, 1);
+  EXPECT_EQ(signature(a), signature(trained));
+  EXPECT_EQ(signature(b), signature(trained));
+  for (const IdentificationReport* r : {&first, &second}) {
+    EXPECT_EQ(r->samples, fresh.samples);
+    EXPECT_EQ(r->epochs, fresh.epochs);
+    EXPECT_EQ(r->mse_initial, fresh.mse_initial);
+    EXPECT_EQ(r->mse_final, fresh.mse_final);
+  }
+  EXPECT_GT(first.samples, 0);
+  // Float has a cache of its own: its training is float arithmetic.
+  const long float_before = pretrained_models<float>().trainings();
+  (void)make_direct_model<float>(s);
+  EXPECT_EQ(pretrained_models<float>().trainings() - float_before, 1);
+  EXPECT_EQ(pretrained_models<double>().trainings() - before, 1);
+  // No pre-training, nothing kept: the given weights and the random ones are made each time.
+  s.controller.pretrain = false;
+  (void)make_direct_model<double>(s);
+  EXPECT_EQ(pretrained_models<double>().trainings() - before, 1);
+}
+
+TEST(PretrainedModels, TheLeastRecentlyUsedIsDroppedFirst) {
+  PretrainedModelCache<double> cache(2);
+  int trained = 0;
+  const auto train = [&trained] {
+    ++trained;
+    return PretrainedModel<double>{DirectModel<double>{}, IdentificationReport{}};
+  };
+  const auto a = cache.get("a", train);
+  cache.get("b", train);
+  EXPECT_EQ(cache.get("a", train), a);  // kept; now the most recent
+  cache.get("c", train);                // drops b
+  EXPECT_EQ(trained, 3);
+  EXPECT_EQ(cache.size(), 2u);
+  EXPECT_EQ(cache.get("a", train), a);
+  cache.get("b", train);
+  EXPECT_EQ(trained, 4);
+  EXPECT_EQ(cache.trainings(), 4);
+  cache.clear();
+  EXPECT_EQ(cache.size(), 0u);
+  EXPECT_NE(cache.get("a", train), a);  // trained again; the old entry still valid for its holder
+  EXPECT_EQ(a->report.samples, 0);
 }
 
 TEST(DirectModel, NoAdaptationDuringWarmUpAndFaultsKeepTheWeights) {

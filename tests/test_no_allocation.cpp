@@ -15,6 +15,7 @@ TYPED_TEST_SUITE(NoAllocation, test::Scalars);
 TEST(NoAllocationGuard, CountsAnAllocation) {
   test::NoAllocationScope guard;
   const std::vector<int> buffer(8);
+  test::keep_alive(buffer.data());
   EXPECT_EQ(guard.allocations(), 1);
 }
 

@@ -126,6 +126,7 @@ TEST(SigmoidNetNoAlloc, GuardsAreLive) {
   void* p = ::operator new(sizeof(int));
   ::operator delete(p);
   const std::vector<double> buffer(16);
+  backstep::test::keep_alive(buffer.data());
   EXPECT_EQ(backstep::test::allocation_count() - before, 2);
   // ... and Eigen's guard aborts on a heap allocation.
   EXPECT_DEATH(

@@ -112,9 +112,9 @@ void bind_batch(py::module_& m) {
   m.def("batch_kernel_lanes", [](const std::string& isa) { return batch::kernel_lanes(isa); }, py::arg("isa") = "",
         "Runs the batch kernel advances together.");
   m.def("batch_pretraining_count", &batch::pretraining_count,
-        "Identification runs (adaptive-nn pre-trainings) done by simulate_batch in this process.");
+        "Identification runs (adaptive-nn pre-trainings in double) done in this process, by simulate_batch, simulate and every ScenarioRun.");
   m.def("batch_clear_pretraining_cache", &batch::clear_pretraining_cache,
-        "Forget the pre-trained direct models simulate_batch keeps between calls.");
+        "Forget the pre-trained direct models (double) the process keeps between runs.");
 }
 
 }  // namespace backstep::python

@@ -91,6 +91,7 @@ std::vector<IdentificationSample<Scalar>> excitation_data(const Plant<Scalar>& p
   Vec2<Scalar> command = Vec2<Scalar>::Zero();
   Scalar hold = Scalar(0);
   WheelPdOutput<Scalar> out;
+  ActuatorState<Scalar> motors;  // the motors' lag carries over from period to period, as in the closed loop
   for (long k = 0; k < n; ++k) {
     if (hold <= Scalar(0)) {
       command << ex.speed_amplitude * mp.speed_scale * Scalar(rng.symmetric()),
@@ -102,7 +103,7 @@ std::vector<IdentificationSample<Scalar>> excitation_data(const Plant<Scalar>& p
     d.input << command[0] / mp.speed_scale, command[1] / mp.turn_scale, s[3] / mp.speed_scale, s[4] / mp.turn_scale;
     pd.step(body_to_wheel(geometry, command), body_to_wheel(geometry, Vec2<Scalar>(s.template tail<2>())), period, out);
     const Vec3<Scalar> start = s.template head<3>();
-    plant.step(s, out.torque, Scalar(double(k) * double(period)), period, substeps);
+    plant.step(s, motors, out.torque, Scalar(double(k) * double(period)), period, substeps);
     d.target = model.normalised_increment(start, s.template head<3>(), period);
     data.push_back(d);
   }

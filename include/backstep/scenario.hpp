@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "backstep/adaptive_controller.hpp"
@@ -17,6 +18,7 @@
 #include "backstep/latency_compensation.hpp"
 #include "backstep/nmpc_settings.hpp"
 #include "backstep/pose_filter.hpp"
+#include "backstep/pretrained_models.hpp"
 #include "backstep/pure_pursuit.hpp"
 #include "backstep/sigmoid_net_text.hpp"
 #include "backstep/simulation.hpp"
@@ -307,11 +309,78 @@ ExcitationParams<Scalar> excitation_params(const ScenarioConfig& s) {
           Scalar(e.hold_max), e.seed, e.epochs, Scalar(e.learning_rate)};
 }
 
-/// The direct model of a scenario: from the given weights, else trained on
-/// an identification run of the scenario's plant (the robot it will drive),
-/// else (pretrain off) from its random initial weights.
+namespace detail {
+template <class T>
+void put_bytes(std::string& key, const T& value) {
+  static_assert(std::is_trivially_copyable_v<T>, "a key holds plain values");
+  key.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+template <class Derived>
+void put_matrix_bytes(std::string& key, const Eigen::MatrixBase<Derived>& m) {
+  for (Eigen::Index i = 0; i < m.size(); ++i) put_bytes(key, m.derived().coeff(i));
+}
+inline void put_robot_bytes(std::string& key, const RobotParams<double>& r) {
+  for (double v : {r.chassis_mass, r.chassis_inertia, r.wheel_mass, r.wheel_spin_inertia, r.wheel_diameter_inertia,
+                   r.wheel_radius, r.half_track, r.com_offset, r.com_height, r.caster_offset, r.friction_coefficient})
+    put_bytes(key, v);
+}
+}  // namespace detail
+
+/// Everything train_direct_model() reads from s, as bytes: equal keys,
+/// equal models (what the pre-trained models are kept under).
+inline std::string pretraining_key(const ScenarioConfig& s) {
+  using detail::put_bytes;
+  using detail::put_matrix_bytes;
+  std::string key;
+  const DirectModelParams<double>& d = s.controller.direct_model;
+  put_bytes(key, d.seed);
+  for (double v : {d.init_scale, d.training.learning_rate, d.training.momentum, d.training.weight_decay,
+                   d.training.gradient_clip, d.speed_scale, d.turn_scale})
+    put_bytes(key, v);
+  put_bytes(key, d.online);
+  put_bytes(key, d.warmup_periods);
+  put_matrix_bytes(key, d.dead_zone);
+  put_bytes(key, s.controller.pretrain);
+  key += s.controller.direct_model_weights_text;
+  key += '\0';
+  // The identification run: the plant, the wheel loop, the period, the excitation.
+  detail::put_robot_bytes(key, s.plant.robot);
+  put_bytes(key, s.plant.friction.viscous);
+  const TorqueDisturbance<double>& td = s.plant.disturbance;
+  put_matrix_bytes(key, td.bias);
+  put_matrix_bytes(key, td.amplitude);
+  put_bytes(key, td.frequency);
+  put_matrix_bytes(key, td.phase);
+  put_matrix_bytes(key, td.noise);
+  put_bytes(key, td.noise_seed);
+  put_bytes(key, td.step_time);
+  put_bytes(key, td.step_duration);
+  put_matrix_bytes(key, td.step_torque);
+  const ActuatorParams<double>& act = s.plant.actuator;
+  for (double v : {act.time_constant, act.stall_torque, act.no_load_speed}) put_bytes(key, v);
+  const WheelPdParams<double>& pd = s.controller.backstepping.wheel_pd;
+  put_matrix_bytes(key, pd.kp);
+  put_matrix_bytes(key, pd.kd);
+  put_bytes(key, pd.derivative_filter);
+  put_bytes(key, pd.torque_max);
+  put_bytes(key, pd.curvature_keeping);
+  put_bytes(key, s.robot.wheel_radius);  // the wheel loop's geometry
+  put_bytes(key, s.robot.half_track);
+  put_bytes(key, s.control_period);
+  put_bytes(key, s.substeps);
+  const ExcitationParams<double>& e = s.controller.excitation;
+  for (double v : {e.duration, e.speed_amplitude, e.turn_amplitude, e.hold_min, e.hold_max, e.learning_rate})
+    put_bytes(key, v);
+  put_bytes(key, e.seed);
+  put_bytes(key, e.epochs);
+  return key;
+}
+
+/// The direct model of a scenario, made now: from the given weights, else
+/// trained on an identification run of the scenario's plant (the robot it
+/// will drive), else (pretrain off) from its random initial weights.
 template <class Scalar>
-DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationReport* report = nullptr) {
+DirectModel<Scalar> train_direct_model(const ScenarioConfig& s, IdentificationReport* report = nullptr) {
   DirectModel<Scalar> model(direct_model_params<Scalar>(s));
   if (!s.controller.direct_model_weights_text.empty()) {
     typename DirectModel<Scalar>::Net net = model.net();
@@ -327,6 +396,22 @@ DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationRep
     if (report) *report = r;
   }
   return model;
+}
+
+/// train_direct_model(s), a pre-training done once for each distinct
+/// pretraining_key(s) in the process and kept (pretrained_models<Scalar>()).
+template <class Scalar>
+DirectModel<Scalar> make_direct_model(const ScenarioConfig& s, IdentificationReport* report = nullptr) {
+  if (!s.controller.direct_model_weights_text.empty() || !s.controller.pretrain)
+    return train_direct_model<Scalar>(s, report);  // nothing to keep: no training
+  const typename PretrainedModelCache<Scalar>::Entry kept = pretrained_models<Scalar>().get(
+      pretraining_key(s), [&s] {
+        IdentificationReport r;
+        DirectModel<Scalar> m = train_direct_model<Scalar>(s, &r);
+        return PretrainedModel<Scalar>{std::move(m), r};
+      });
+  if (report) *report = kept->report;
+  return kept->model;
 }
 
 /// adaptive-nn: the gain tuner with the direct model's learnt sensitivity.

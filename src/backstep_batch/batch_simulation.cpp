@@ -6,11 +6,8 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <cstring>
-#include <list>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <stdexcept>
 #include <tuple>
 
@@ -42,149 +39,21 @@ const KernelOps& select_kernel(const std::string& requested) {
 
 // ------------------------------------------------- pre-training, shared
 
-template <class T>
-void put(std::string& key, const T& value) {
-  static_assert(std::is_trivially_copyable_v<T>);
-  key.append(reinterpret_cast<const char*>(&value), sizeof value);
-}
-template <class Derived>
-void put_matrix(std::string& key, const Eigen::MatrixBase<Derived>& m) {
-  for (Eigen::Index i = 0; i < m.size(); ++i) put(key, m.derived().coeff(i));
-}
-void put_robot(std::string& key, const RobotParams<double>& r) {
-  for (double v : {r.chassis_mass, r.chassis_inertia, r.wheel_mass, r.wheel_spin_inertia, r.wheel_diameter_inertia,
-                   r.wheel_radius, r.half_track, r.com_offset, r.com_height, r.caster_offset, r.friction_coefficient})
-    put(key, v);
-}
-
-/// Everything make_direct_model() reads, as bytes: equal keys, equal models.
-std::string pretraining_key(const ScenarioConfig& s) {
-  std::string key;
-  const DirectModelParams<double>& d = s.controller.direct_model;
-  put(key, d.seed);
-  for (double v : {d.init_scale, d.training.learning_rate, d.training.momentum, d.training.weight_decay,
-                   d.training.gradient_clip, d.speed_scale, d.turn_scale})
-    put(key, v);
-  put(key, d.online);
-  put(key, d.warmup_periods);
-  put_matrix(key, d.dead_zone);
-  put(key, s.controller.pretrain);
-  key += s.controller.direct_model_weights_text;
-  key += '\0';
-  if (!s.controller.direct_model_weights_text.empty() || !s.controller.pretrain) return key;
-  // The identification run: the plant, the wheel loop, the period, the excitation.
-  put_robot(key, s.plant.robot);
-  put(key, s.plant.friction.viscous);
-  const TorqueDisturbance<double>& td = s.plant.disturbance;
-  put_matrix(key, td.bias);
-  put_matrix(key, td.amplitude);
-  put(key, td.frequency);
-  put_matrix(key, td.phase);
-  put_matrix(key, td.noise);
-  put(key, td.noise_seed);
-  put(key, td.step_time);
-  put(key, td.step_duration);
-  put_matrix(key, td.step_torque);
-  const ActuatorParams<double>& act = s.plant.actuator;
-  for (double v : {act.time_constant, act.stall_torque, act.no_load_speed}) put(key, v);
-  put(key, s.controller.backstepping.physical.enabled);
-  put_robot(key, s.robot);
-  const WheelPdParams<double>& pd = s.controller.backstepping.wheel_pd;
-  put_matrix(key, pd.kp);
-  put_matrix(key, pd.kd);
-  put(key, pd.derivative_filter);
-  put(key, pd.torque_max);
-  put(key, pd.curvature_keeping);
-  put(key, s.robot.wheel_radius);
-  put(key, s.robot.half_track);
-  put(key, s.control_period);
-  put(key, s.substeps);
-  const ExcitationParams<double>& e = s.controller.excitation;
-  for (double v : {e.duration, e.speed_amplitude, e.turn_amplitude, e.hold_min, e.hold_max, e.learning_rate}) put(key, v);
-  put(key, e.seed);
-  put(key, e.epochs);
-  return key;
-}
-
 using ModelPtr = std::shared_ptr<const DirectModel<double>>;
 
-/// A few pre-trained models, most recently used first.
-class PretrainingCache {
- public:
-  ModelPtr get(const ScenarioConfig& s) {
-    const std::string key = pretraining_key(s);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      for (auto it = entries_.begin(); it != entries_.end(); ++it)
-        if (it->first == key) {
-          entries_.splice(entries_.begin(), entries_, it);
-          return it->second;
-        }
-    }
-    // Built outside the lock: two threads may both build the same model, which is harmless.
-    ModelPtr model = std::make_shared<const DirectModel<double>>(make_direct_model<double>(s));
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (s.controller.direct_model_weights_text.empty() && s.controller.pretrain) ++identifications_;
-    entries_.emplace_front(key, model);
-    if (entries_.size() > kCapacity) entries_.pop_back();
-    return model;
-  }
-  void clear() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    entries_.clear();
-  }
-  long identifications() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return identifications_;
-  }
-
- private:
-  static constexpr std::size_t kCapacity = 256;  // ≈ 1 kB each
-  std::mutex mutex_;
-  std::list<std::pair<std::string, ModelPtr>> entries_;
-  long identifications_ = 0;
-};
-
-PretrainingCache& pretraining_cache() {
-  static PretrainingCache cache;
-  return cache;
+/// adaptive-nn's model for the lanes: make_direct_model's, from the
+/// process's pre-trained models (one training a robot).
+ModelPtr direct_model_of(const ScenarioConfig& s) {
+  return std::make_shared<const DirectModel<double>>(make_direct_model<double>(s));
 }
 
 // ------------------------------------------------------------ the runs
 
-/// make_controller()'s adaptive-nn, with a shared pre-trained model.
-std::unique_ptr<Controller<double>> make_adaptive_nn(const ScenarioConfig& s, const DirectModel<double>& model) {
-  AdaptiveParams<double> p{backstepping_params<double>(s), tuner_params<double>(s)};
-  p.tuner.learning_rate = s.controller.nn_learning_rate;
-  return std::make_unique<AdaptiveNnController<double>>(p, DirectModel<double>(model), "adaptive-nn");
-}
-
-/// make_controller(): the bare controller, wrapped as make_controller wraps it
-/// (latency compensation, then the pose filter around it), adaptive-nn with
-/// the shared pre-trained model.
-std::unique_ptr<Controller<double>> build_controller(const ScenarioConfig& s, const std::string& type,
-                                                     const ModelPtr& model) {
-  if (type != "adaptive-nn") return make_controller<double>(s, type);
-  std::unique_ptr<Controller<double>> c = make_adaptive_nn(s, *model);
-  const LatencyCompensation<double>& lc = s.controller.latency_compensation;
-  if (lc.delay > 0) {
-    if (lc.delay > 256 * s.control_period * (1 + 1e-9))
-      throw_if_invalid({"controller.latency_compensation.delay", lc.delay,
-                        "at most 256 control periods (the command history's capacity)"});
-    c = std::make_unique<LatencyCompensatedController<double>>(
-        std::move(c), LatencyCompensation<double>{lc.delay, lc.predictor, lc.correction_time_constant, s.robot});
-  }
-  if (s.controller.pose_filter.time_constant > 0)
-    c = std::make_unique<PoseFilteredController<double>>(std::move(c),
-                                                         PoseFilterParams<double>{s.controller.pose_filter.time_constant});
-  return c;
-}
-
 /// The scalar core's run: ScenarioRun's pieces, as simulate() runs them.
-BatchRun run_scalar(const ScenarioConfig& s, const std::string& type, const ModelPtr& model, bool logs) {
+BatchRun run_scalar(const ScenarioConfig& s, const std::string& type, bool logs) {
   const std::unique_ptr<Trajectory<double>> trajectory = make_trajectory<double>(s.trajectory);
   const Plant<double> plant(plant_params<double>(s));
-  const std::unique_ptr<Controller<double>> controller = build_controller(s, type, model);
+  const std::unique_ptr<Controller<double>> controller = make_controller<double>(s, type);
   Simulation<double> simulation(*trajectory, plant, *controller, s.simulation_params<double>());
   simulation.run();
   BatchRun r;
@@ -314,21 +183,23 @@ LaneParams lane_params(const ScenarioConfig& s, const std::string& type, const M
 std::string trajectory_key(const ScenarioConfig& s) {
   const TrajectoryConfig& t = s.trajectory;
   static_assert(sizeof(TrajectoryConfig) == 192, "TrajectoryConfig changed: add its new field to trajectory_key()");
+  using backstep::detail::put_bytes;
+  using backstep::detail::put_matrix_bytes;
   std::string key;
-  put(key, t.type);
-  put_matrix(key, t.start);
+  put_bytes(key, t.type);
+  put_matrix_bytes(key, t.start);
   for (double v : {t.heading, t.speed, t.forward_speed, t.amplitude, t.angular_frequency, t.radius, t.start_angle})
-    put(key, v);
-  put(key, t.corners.size());
-  for (const auto& c : t.corners) put_matrix(key, c);
-  put(key, t.closed);
-  put_matrix(key, t.centre);
-  put(key, t.direction);
-  put(key, t.waypoints.size());
+    put_bytes(key, v);
+  put_bytes(key, t.corners.size());
+  for (const auto& c : t.corners) put_matrix_bytes(key, c);
+  put_bytes(key, t.closed);
+  put_matrix_bytes(key, t.centre);
+  put_bytes(key, t.direction);
+  put_bytes(key, t.waypoints.size());
   for (const auto& w : t.waypoints)
-    for (double v : {w.t, w.x, w.y}) put(key, v);
-  put(key, t.interpolation);
-  put(key, s.control_period);
+    for (double v : {w.t, w.x, w.y}) put_bytes(key, v);
+  put_bytes(key, t.interpolation);
+  put_bytes(key, s.control_period);
   return key;
 }
 
@@ -453,8 +324,8 @@ const char* scalar_reason(const ScenarioConfig& scenario, const std::string& con
 std::string kernel_name(const std::string& isa) { return select_kernel(isa).name; }
 int kernel_lanes(const std::string& isa) { return select_kernel(isa).lanes; }
 
-void clear_pretraining_cache() { pretraining_cache().clear(); }
-long pretraining_count() { return pretraining_cache().identifications(); }
+void clear_pretraining_cache() { pretrained_models<double>().clear(); }
+long pretraining_count() { return pretrained_models<double>().trainings(); }
 
 std::vector<BatchRun> simulate_batch(const std::vector<ScenarioConfig>& scenarios, const BatchOptions& options) {
   const KernelOps& ops = select_kernel(options.isa);
@@ -467,12 +338,12 @@ std::vector<BatchRun> simulate_batch(const std::vector<ScenarioConfig>& scenario
     const ScenarioConfig& s = scenarios[i];
     Prepared& p = prepared[i];
     p.controller = options.controller.empty() ? s.controller.type : options.controller;
-    if (p.controller == "adaptive-nn") p.model = pretraining_cache().get(s);
+    if (p.controller == "adaptive-nn") p.model = direct_model_of(s);
     const SimulationParams<double> sim = s.simulation_params<double>();
     throw_if_invalid(sim.validate());
     (void)make_trajectory<double>(s.trajectory);
     (void)Plant<double>(plant_params<double>(s));
-    (void)build_controller(s, p.controller, p.model);
+    (void)make_controller<double>(s, p.controller);
     p.batched = unsupported(s, p.controller) == nullptr;
     if (!p.batched) continue;
     p.lane = lane_params(s, p.controller, p.model);
@@ -499,7 +370,7 @@ std::vector<BatchRun> simulate_batch(const std::vector<ScenarioConfig>& scenario
   }
   for (std::size_t i = 0; i < prepared.size(); ++i)
     if (!prepared[i].batched || scalar[i])
-      results[i] = run_scalar(scenarios[i], prepared[i].controller, prepared[i].model, options.logs);
+      results[i] = run_scalar(scenarios[i], prepared[i].controller, options.logs);
   return results;
 }
 

@@ -61,7 +61,8 @@ int kernel_lanes(const std::string& isa = "");
 
 /// Forget the cached pre-trained direct models (tests; memory).
 void clear_pretraining_cache();
-/// Pre-trainings done (identification runs) since the process started.
+/// Pre-trainings done (identification runs) since the process started, by
+/// these runs and by every other make_direct_model<double>() of the process.
 long pretraining_count();
 
 }  // namespace backstep::batch

@@ -3139,7 +3139,7 @@ def backstepping_params(scenario: ScenarioConfig) -> BacksteppingParams:
     """
 def batch_clear_pretraining_cache() -> None:
     """
-    Forget the pre-trained direct models simulate_batch keeps between calls.
+    Forget the pre-trained direct models (double) the process keeps between runs.
     """
 def batch_kernel(isa: str = '') -> str:
     """
@@ -3151,7 +3151,7 @@ def batch_kernel_lanes(isa: str = '') -> int:
     """
 def batch_pretraining_count() -> int:
     """
-    Identification runs (adaptive-nn pre-trainings) done by simulate_batch in this process.
+    Identification runs (adaptive-nn pre-trainings in double) done in this process, by simulate_batch, simulate and every ScenarioRun.
     """
 def batch_scalar_reason(config: ScenarioConfig, controller: str = '') -> typing.Any:
     """
