@@ -10,16 +10,19 @@ include(GoogleTest)
 # and float), and that instantiation, not the test code, is most of the
 # build. A group is compiled as one translation unit, so it instantiates them
 # once: test_closed_loop + test_determinism + test_faults take 40 s together
-# against 112 s apart. Groups are chosen by what their files instantiate and
-# sized so the two cores of CI stay busy. A test file that is in no group
+# against 112 s apart, the four network tests 118 s against 180, and
+# scenario_run with test_motions 85 s against 119 (GCC 12, -O3). Groups are
+# chosen by what their files instantiate and sized so the two cores of CI
+# stay busy. A test file that is in no group
 # builds on its own; put a new file in the group whose headers it uses.
 #
 # The core's tests are built with EIGEN_RUNTIME_NO_MALLOC and Eigen's checks
 # on (support/eigen_checks.hpp, included first into every unit), so a step
 # can forbid Eigen's allocator in any build type.
 set(BACKSTEP_TEST_GROUPS
-  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims test_traction_limits test_latency_compensation test_noise_robustness test_float_vs_double test_pure_pursuit test_external_command"
+  "scenario_run: test_closed_loop test_determinism test_faults test_no_allocation test_adaptive_claims test_traction_limits test_latency_compensation test_noise_robustness test_float_vs_double test_pure_pursuit test_external_command test_motions test_batch"
   "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner test_adaptive_wiring test_readme_figures"
+  "networks: test_sigmoid_net test_sigmoid_net_realtime test_sigmoid_net_training test_sigmoid_net_text"
   "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_fixed_waypoints test_rk4 test_wheel_pd test_vector_exp test_sin_cos test_random test_sensors test_actuator test_step_normalisation test_metrics test_closed_loop_sensitivity"
 )
 

@@ -172,15 +172,15 @@ ScenarioConfig three_point_turn() {
   return s;
 }
 
-struct RunResult {
+struct MotionRun {
   double final_position = 0, final_heading = 0, late_position = 0;
   int faults = 0;
   bool finite = true;
 };
 
-RunResult run_scenario(const ScenarioConfig& s, const std::string& type, double late_from) {
+MotionRun run_scenario(const ScenarioConfig& s, const std::string& type, double late_from) {
   ScenarioRun<double> run(s, type);
-  RunResult r;
+  MotionRun r;
   r.faults = int(run.simulation().run());
   for (const auto& row : run.simulation().log()) {
     const Vec3<double> e = Simulation<double>::true_error(row);
@@ -196,7 +196,7 @@ RunResult run_scenario(const ScenarioConfig& s, const std::string& type, double 
 TEST(MotionsClosedLoop, EveryControllerTracksBackwards) {
   for (const ScenarioConfig& s : {reverse_line(), reverse_circle()})
     for (const std::string& type : controller_types()) {
-      const RunResult r = run_scenario(s, type, s.duration - 5);
+      const MotionRun r = run_scenario(s, type, s.duration - 5);
       EXPECT_TRUE(r.finite) << s.name << " " << type;
       EXPECT_EQ(r.faults, 0) << s.name << " " << type;
       EXPECT_LT(r.late_position, 0.02) << s.name << " " << type;
@@ -207,7 +207,7 @@ TEST(MotionsClosedLoop, EveryControllerTracksBackwards) {
 TEST(MotionsClosedLoop, EveryControllerDrivesAThreePointTurn) {
   const ScenarioConfig s = three_point_turn();
   for (const std::string& type : controller_types()) {
-    const RunResult r = run_scenario(s, type, 0);
+    const MotionRun r = run_scenario(s, type, 0);
     EXPECT_TRUE(r.finite) << type;
     if (is_pure_pursuit(type)) {  // slows down at each cusp and stops within its goal tolerance
       const double tolerance = PurePursuitParams<double>().goal_tolerance;
