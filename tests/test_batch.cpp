@@ -184,16 +184,16 @@ void expect_batch_equals_scalar(const std::vector<ScenarioConfig>& runs, const s
 }
 
 TEST(Batch, FixedEqualsScalarRunByRun) {
-  // 70 runs: two full blocks of 32 and a partial one.
-  expect_batch_equals_scalar(perturbed_runs(70, 70, 11), "fixed", 70);
+  // 71 runs: full blocks and a partial one for every kernel's lanes (2, 4, 8).
+  expect_batch_equals_scalar(perturbed_runs(71, 71, 11), "fixed", 71);
 }
 
 TEST(Batch, AdaptiveExactEqualsScalarRunByRun) {
-  expect_batch_equals_scalar(perturbed_runs(40, 40, 23), "adaptive-exact", 40);
+  expect_batch_equals_scalar(perturbed_runs(41, 41, 23), "adaptive-exact", 41);
 }
 
 TEST(Batch, AdaptiveNnEqualsScalarRunByRun) {
-  expect_batch_equals_scalar(perturbed_runs(40, 8, 37), "adaptive-nn", 40);
+  expect_batch_equals_scalar(perturbed_runs(41, 8, 37), "adaptive-nn", 41);
 }
 
 TEST(Batch, ComputedTorqueRunsInTheScalarCore) {

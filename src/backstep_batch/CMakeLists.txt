@@ -6,7 +6,16 @@
 # Every kernel unit: -ffp-contract=off (no fused multiply-add: the scalar
 # SSE2 core has none, and a lane must round as it does), -fno-math-errno
 # (√ inline; it changes no value).
-set(BACKSTEP_BATCH_LANES 32 CACHE STRING "Runs per block of the batch kernel")
+#
+# Lanes per block: one register of doubles per lane vector (SSE2 2, AVX2 4,
+# AVX-512 8). Wider blocks spill: the loop's state is a few hundred lane
+# vectors, and at 32 lanes (4 AVX-512 registers each) most of the time went
+# to moving them through the stack. Measured on the circular scenario, ns
+# per robot-period, fixed / adaptive-nn, AVX-512: 8 lanes 98 / 137, 16 lanes
+# 138 / 316, 32 lanes 163 / 363; AVX2: 4 lanes 117 / 175, 8 lanes 207 / 437.
+set(BACKSTEP_BATCH_LANES_sse2 2 CACHE STRING "Runs per block of the SSE2 (baseline) batch kernel")
+set(BACKSTEP_BATCH_LANES_avx2 4 CACHE STRING "Runs per block of the AVX2 batch kernel")
+set(BACKSTEP_BATCH_LANES_avx512 8 CACHE STRING "Runs per block of the AVX-512 batch kernel")
 
 set(BACKSTEP_BATCH_KERNEL_FLAGS -ffp-contract=off -fno-math-errno -Wno-psabi)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
@@ -24,7 +33,7 @@ foreach(isa ${BACKSTEP_BATCH_ISAS})
   add_library(backstep_batch_kernel_${isa} OBJECT kernel.cpp)
   target_compile_definitions(backstep_batch_kernel_${isa} PRIVATE
     BACKSTEP_BATCH_NS=isa_${isa} BACKSTEP_BATCH_ENTRY=kernel_${isa} BACKSTEP_BATCH_NAME="${isa}"
-    BACKSTEP_BATCH_LANES=${BACKSTEP_BATCH_LANES})
+    BACKSTEP_BATCH_LANES=${BACKSTEP_BATCH_LANES_${isa}})
   target_compile_options(backstep_batch_kernel_${isa} PRIVATE ${BACKSTEP_BATCH_KERNEL_FLAGS}
                          ${BACKSTEP_BATCH_FLAGS_${isa}})
   target_link_libraries(backstep_batch_kernel_${isa} PRIVATE backstep_warnings)

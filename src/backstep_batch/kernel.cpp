@@ -547,7 +547,7 @@ struct Disturbance {
 /// cos, sin already computed for the controller.
 BACKSTEP_LANE_INLINE void plant_step(Block& b, const D torque[2], D t, HeadingLanes heading) {
   const D h = b.h, half = b.half, sixth = b.sixth;
-  Disturbance dist;
+  Disturbance dist{};  // zero where no lane is disturbed (never read then)
   Input u1;
   if (b.any_disturbed) {
     const D wt = b.dist_omega * t;
