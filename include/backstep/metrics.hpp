@@ -73,7 +73,7 @@ class MetricsAccumulator {
     m_.heading_iae += eh * T_;
     m_.heading_ise += eh * eh * T_;
     m_.heading_max = std::max(m_.heading_max, eh);
-    if (double(s.t) >= steady_start_ - 1e-9 * T_) {
+    if (double(s.t) >= steady_from()) {
       steady_pos_ += ep * ep;
       m_.position_steady_max = std::max(m_.position_steady_max, ep);
       steady_head_ += eh * eh;
@@ -101,6 +101,39 @@ class MetricsAccumulator {
     last_t_ = double(s.t);
     ++m_.samples;
   }
+
+  /// The running sums add() updates. A mirror of add() elsewhere (the
+  /// batch kernel's, one run per SIMD lane, operation for operation) hands
+  /// its sums back with restore(), and result() then finishes them alike.
+  struct Sums {
+    Metrics metrics;  ///< the fields add() sums, maxima, samples (the rest result() fills)
+    double steady_pos = 0;   ///< Σ e_pos² over the steady window
+    double steady_head = 0;  ///< Σ e_θ² over the steady window
+    long steady_n = 0;       ///< samples in the steady window
+    long saturated = 0;      ///< samples with a saturated wheel
+    bool above = false;      ///< a sample was at or above the reach threshold
+    double last_above_t = 0;  ///< [s] the last sample at or above the reach threshold
+    double first_t = 0;       ///< [s] the first sample's time
+    double last_t = 0;        ///< [s] the last sample's time
+    double last_omega = 0;    ///< the previous sample's ω
+    double last_v = 0;        ///< the previous sample's v
+    double last_omega_c = 0;  ///< the previous sample's ω_c
+  };
+  /// The sums so far.
+  Sums sums() const noexcept {
+    return {m_, steady_pos_, steady_head_, steady_n_, saturated_, above_, last_above_t_, first_t_, last_t_,
+            last_omega_, last_v_, last_omega_c_};
+  }
+  /// Continue from `s` (as sums() returned it, or a mirror of add() made it).
+  void restore(const Sums& s) noexcept {
+    m_ = s.metrics;
+    steady_pos_ = s.steady_pos, steady_head_ = s.steady_head, steady_n_ = s.steady_n, saturated_ = s.saturated;
+    above_ = s.above, last_above_t_ = s.last_above_t, first_t_ = s.first_t, last_t_ = s.last_t;
+    last_omega_ = s.last_omega, last_v_ = s.last_v, last_omega_c_ = s.last_omega_c;
+  }
+  /// The threshold add() compares a sample's time with: from it on a
+  /// sample is in the steady window (0.8 × the duration, less round-off).
+  double steady_from() const noexcept { return steady_start_ - 1e-9 * T_; }
 
   /// The metrics so far.
   Metrics result() const noexcept {

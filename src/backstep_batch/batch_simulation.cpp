@@ -109,6 +109,9 @@ LaneParams lane_params(const ScenarioConfig& s, const std::string& type, const M
   LaneParams p{};
   const SimulationParams<double> sim = s.simulation_params<double>();
   p.period = sim.control_period;
+  const MetricsAccumulator<double> metrics(sim.control_period, sim.control_period * double(sim.periods()));
+  p.steady_from = metrics.steady_from();  // Simulation::metrics()'s accumulator
+  p.reach_threshold = metrics.sums().metrics.reach_threshold;
   for (int i = 0; i < 5; ++i) p.initial_state[i] = sim.initial_state[i];
   const Plant<double> plant(plant_params<double>(s));
   const ReducedDynamics<double>& dyn = plant.dynamics();
@@ -215,6 +218,24 @@ struct Prepared {
 
 constexpr int kChunk = 32;  // periods per kernel call
 
+/// A lane's sums as MetricsAccumulator's (the accumulator `acc` gives what the lane does not sum).
+MetricsAccumulator<double>::Sums accumulator_sums(const MetricsAccumulator<double>& acc, const LaneMetrics& l) {
+  MetricsAccumulator<double>::Sums s = acc.sums();
+  Metrics& m = s.metrics;
+  m.position_iae = l.position_iae, m.position_ise = l.position_ise, m.position_max = l.position_max;
+  m.position_steady_max = l.position_steady_max;
+  m.heading_iae = l.heading_iae, m.heading_ise = l.heading_ise, m.heading_max = l.heading_max;
+  m.angular_accel_integral = l.angular_accel_integral, m.linear_accel_integral = l.linear_accel_integral;
+  m.omega_command_variation = l.omega_command_variation, m.effort = l.effort, m.torque_max = l.torque_max;
+  m.samples = long(l.samples);
+  s.steady_pos = l.steady_pos, s.steady_head = l.steady_head;
+  s.steady_n = long(l.steady_n), s.saturated = long(l.saturated);
+  s.above = l.above;
+  s.last_above_t = l.last_above_t, s.first_t = l.first_t, s.last_t = l.last_t;
+  s.last_omega = l.last_omega, s.last_v = l.last_v, s.last_omega_c = l.last_omega_c;
+  return s;
+}
+
 /// One group's runs (same controller, substeps and periods) in blocks of lanes.
 void run_group(const KernelOps& ops, const std::vector<std::size_t>& runs, const std::vector<Prepared>& prepared,
                const std::vector<const Trajectory<double>*>& trajectories, const BatchOptions& options,
@@ -275,31 +296,29 @@ void run_group(const KernelOps& ops, const std::vector<std::size_t>& runs, const
       }
       ChunkIO io{k0, n, reference.data(), tables.size() == 1, out.data()};
       ops.advance(block.get(), io, exotic);
+      if (!options.logs) continue;
       for (int i = 0; i < used; ++i) {
         if (exotic[i]) continue;
-        MetricsAccumulator<double>& acc = metrics[std::size_t(i)];
         const double T = period_of[std::size_t(i)];
-        std::vector<LogRow<double>>* log = options.logs ? &results[run_of[std::size_t(i)]].log : nullptr;
+        std::vector<LogRow<double>>& log = results[run_of[std::size_t(i)]].log;
         for (int k = 0; k < n; ++k) {
           const double* o = out.data() + std::size_t(k) * kKernelColumns * std::size_t(W) + std::size_t(i);
           const auto col = [&](int c) { return o[std::size_t(c) * std::size_t(W)]; };
-          const double t = double(double(k0 + k) * double(T));
-          const Status status = static_cast<Status>(unsigned(col(22)));
-          acc.add({t, col(8), col(9), col(10), col(11), col(12), col(14), col(15), col(16),
-                   has(status, Status::torque_saturated)});
-          if (log) {
-            LogRow<double> row;
-            double* dst = &row.t;
-            dst[0] = t;
-            for (int c = 0; c < kKernelColumns; ++c) dst[c + 1] = col(c);
-            // Ideal sensors and motors: measured = true state, applied = commanded torque.
-            row.x_m = col(0), row.y_m = col(1), row.theta_m = col(2), row.v_m = col(11), row.omega_m = col(12);
-            row.tau_r_applied = col(15), row.tau_l_applied = col(16);
-            log->push_back(row);
-          }
+          LogRow<double> row;
+          double* dst = &row.t;
+          dst[0] = double(double(k0 + k) * double(T));
+          for (int c = 0; c < kKernelColumns; ++c) dst[c + 1] = col(c);
+          // Ideal sensors and motors: measured = true state, applied = commanded torque.
+          row.x_m = col(0), row.y_m = col(1), row.theta_m = col(2), row.v_m = col(11), row.omega_m = col(12);
+          row.tau_r_applied = col(15), row.tau_l_applied = col(16);
+          log.push_back(row);
         }
       }
     }
+    // The kernel's sums are MetricsAccumulator::add()'s, lane by lane: result() finishes them.
+    LaneMetrics sums[256];
+    ops.metrics(block.get(), sums);
+    for (int i = 0; i < used; ++i) metrics[std::size_t(i)].restore(accumulator_sums(metrics[std::size_t(i)], sums[i]));
     for (int i = 0; i < used; ++i) {
       BatchRun& r = results[run_of[std::size_t(i)]];
       if (exotic[i]) {

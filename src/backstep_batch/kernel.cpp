@@ -19,6 +19,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <new>
 
 #include "kernel_api.hpp"
@@ -106,6 +107,15 @@ struct Block {
   D target[3], y_out[3], xbar[kIn + 1], zbar[H + 1], dsig[H], jac[3][2];
   bool have_jacobian;
   I pending;
+
+  // ---- metrics: MetricsAccumulator's sums (metrics.hpp), per lane
+  D steady_from, reach_threshold;
+  D m_position_iae, m_position_ise, m_position_max, m_position_steady_max;
+  D m_heading_iae, m_heading_ise, m_heading_max;
+  D m_angular_accel, m_linear_accel, m_omega_c_variation, m_effort, m_torque_max;
+  D m_steady_pos, m_steady_head, m_steady_n, m_saturated, m_samples;
+  I m_above;
+  D m_last_above_t, m_first_t, m_last_t, m_last_omega, m_last_v, m_last_omega_c;
 };
 
 void init(Block& b, KernelController controller, int substeps, const LaneParams* const* p) {
@@ -197,6 +207,16 @@ void init(Block& b, KernelController controller, int substeps, const LaneParams*
   b.start_heading = {splat<kLanes>(1.0), D{}};
   for (D& d : b.input) d = D{};
   for (D& d : b.start_pose) d = D{};
+
+  b.steady_from = g(&LaneParams::steady_from);
+  b.reach_threshold = g(&LaneParams::reach_threshold);
+  for (D* d : {&b.m_position_iae, &b.m_position_ise, &b.m_position_max, &b.m_position_steady_max, &b.m_heading_iae,
+               &b.m_heading_ise, &b.m_heading_max, &b.m_angular_accel, &b.m_linear_accel, &b.m_omega_c_variation,
+               &b.m_effort, &b.m_torque_max, &b.m_steady_pos, &b.m_steady_head, &b.m_steady_n, &b.m_saturated,
+               &b.m_samples, &b.m_last_above_t, &b.m_first_t, &b.m_last_t, &b.m_last_omega, &b.m_last_v,
+               &b.m_last_omega_c})
+    *d = D{};
+  b.m_above = I{};
 }
 
 // ------------------------------------------------------------ controller
@@ -208,6 +228,7 @@ struct Reference {
 /// What a controller step puts in the log.
 struct StepOutput {
   D error[3], command[2], torque[2], gains[3], velocity_error[2], status;
+  I saturated;  // a wheel's torque was at its limit (the status bit)
 };
 
 /// Kanayama's law with its limits and the PD wheel loop with saturation
@@ -252,6 +273,7 @@ BACKSTEP_LANE_INLINE void backstepping_core(Block& b, const Reference& r, const 
     out.torque[i] = saturated ? (b.keep_ratio ? kept : clamped) : raw[i];
   }
   status += bit(saturated, kTorqueSaturated);
+  out.saturated = saturated;
   for (int i = 0; i < 3; ++i) {
     out.error[i] = e[i];
     out.gains[i] = b.gains[i];
@@ -595,6 +617,50 @@ BACKSTEP_LANE_INLINE void plant_step(Block& b, const D torque[2], D t, HeadingLa
                  nonfinite_marker(b.v) + nonfinite_marker(b.omega);
 }
 
+// --------------------------------------------------------------- metrics
+
+/// lane_max with std::max's choice: (a < b) ? b : a.
+BACKSTEP_LANE_INLINE D std_max(D a, D b) { return (a < b) ? b : a; }
+
+/// MetricsAccumulator::add of the period's sample {t, e, v, ω, ω_c, τ,
+/// saturated} (Simulation's: the state measured at t, the step's outputs).
+BACKSTEP_LANE_INLINE void add_metrics(Block& b, D t, const StepOutput& o) {
+  D ep;
+  for (int i = 0; i < kLanes; ++i) ep[i] = ::hypot(o.error[0][i], o.error[1][i]);  // std::hypot
+  const D eh = lane_abs(o.error[2]);
+  const D T = b.T;
+  b.m_position_iae += ep * T;
+  b.m_position_ise += ep * ep * T;
+  b.m_position_max = std_max(b.m_position_max, ep);
+  b.m_heading_iae += eh * T;
+  b.m_heading_ise += eh * eh * T;
+  b.m_heading_max = std_max(b.m_heading_max, eh);
+  const auto steady = t >= b.steady_from;
+  b.m_steady_pos = steady ? b.m_steady_pos + ep * ep : b.m_steady_pos;
+  b.m_position_steady_max = steady ? std_max(b.m_position_steady_max, ep) : b.m_position_steady_max;
+  b.m_steady_head = steady ? b.m_steady_head + eh * eh : b.m_steady_head;
+  b.m_steady_n = steady ? b.m_steady_n + 1.0 : b.m_steady_n;
+  const auto above = ~(ep < b.reach_threshold);
+  b.m_above |= above;
+  b.m_last_above_t = above ? t : b.m_last_above_t;
+  const auto later = b.m_samples > 0.0;
+  const D w_dot = (b.omega - b.m_last_omega) / T, v_dot = (b.v - b.m_last_v) / T;
+  b.m_angular_accel = later ? b.m_angular_accel + w_dot * w_dot * T : b.m_angular_accel;
+  b.m_linear_accel = later ? b.m_linear_accel + v_dot * v_dot * T : b.m_linear_accel;
+  b.m_omega_c_variation =
+      later ? b.m_omega_c_variation + lane_abs(o.command[1] - b.m_last_omega_c) : b.m_omega_c_variation;
+  b.m_last_omega = b.omega;
+  b.m_last_v = b.v;
+  b.m_last_omega_c = o.command[1];
+  const D tr = o.torque[0], tl = o.torque[1];
+  b.m_effort += (tr * tr + tl * tl) * T;
+  b.m_torque_max = std_max(std_max(b.m_torque_max, lane_abs(tr)), lane_abs(tl));  // std::max({m, |τ_R|, |τ_L|})
+  b.m_saturated = o.saturated ? b.m_saturated + 1.0 : b.m_saturated;
+  b.m_first_t = later ? b.m_first_t : t;
+  b.m_last_t = t;
+  b.m_samples += 1.0;
+}
+
 // ------------------------------------------------------------ the loop
 
 void advance(void* block, const ChunkIO& io, bool* exotic) {
@@ -623,6 +689,7 @@ void advance(void* block, const ChunkIO& io, bool* exotic) {
                                    o.gains[1],   o.gains[2],   o.velocity_error[0], o.velocity_error[1], o.status};
     double* out = io.out + std::size_t(k) * kKernelColumns * kLanes;
     for (int c = 0; c < kKernelColumns; ++c) __builtin_memcpy(out + c * kLanes, &row[c], sizeof(D));
+    add_metrics(b, t, o);
     plant_step(b, o.torque, t, heading);
   }
   for (int i = 0; i < kLanes; ++i)
@@ -637,6 +704,24 @@ void* create(KernelController controller, int substeps, const LaneParams* const*
 
 void destroy(void* block) { delete static_cast<Block*>(block); }
 
+void metrics(const void* block, LaneMetrics* out) {
+  const Block& b = *static_cast<const Block*>(block);
+  for (int i = 0; i < kLanes; ++i) {
+    LaneMetrics& m = out[i];
+    m.position_iae = b.m_position_iae[i], m.position_ise = b.m_position_ise[i];
+    m.position_max = b.m_position_max[i], m.position_steady_max = b.m_position_steady_max[i];
+    m.heading_iae = b.m_heading_iae[i], m.heading_ise = b.m_heading_ise[i], m.heading_max = b.m_heading_max[i];
+    m.angular_accel_integral = b.m_angular_accel[i], m.linear_accel_integral = b.m_linear_accel[i];
+    m.omega_command_variation = b.m_omega_c_variation[i], m.effort = b.m_effort[i];
+    m.torque_max = b.m_torque_max[i];
+    m.steady_pos = b.m_steady_pos[i], m.steady_head = b.m_steady_head[i];
+    m.steady_n = b.m_steady_n[i], m.saturated = b.m_saturated[i], m.samples = b.m_samples[i];
+    m.above = b.m_above[i] != 0;
+    m.last_above_t = b.m_last_above_t[i], m.first_t = b.m_first_t[i], m.last_t = b.m_last_t[i];
+    m.last_omega = b.m_last_omega[i], m.last_v = b.m_last_v[i], m.last_omega_c = b.m_last_omega_c[i];
+  }
+}
+
 }  // namespace
 }  // namespace backstep::batch::BACKSTEP_BATCH_NS
 
@@ -644,7 +729,8 @@ namespace backstep::batch {
 
 const KernelOps& BACKSTEP_BATCH_ENTRY() {
   static const KernelOps ops{BACKSTEP_BATCH_NAME, BACKSTEP_BATCH_NS::kLanes, &BACKSTEP_BATCH_NS::create,
-                             &BACKSTEP_BATCH_NS::destroy, &BACKSTEP_BATCH_NS::advance};
+                             &BACKSTEP_BATCH_NS::destroy, &BACKSTEP_BATCH_NS::advance,
+                             &BACKSTEP_BATCH_NS::metrics};
   return ops;
 }
 

@@ -44,6 +44,21 @@ struct LaneParams {
   bool online;
   double trained_periods;  ///< DirectModel::trained_periods() after reset()
   double warmup_periods;
+  // metrics (MetricsAccumulator)
+  double steady_from;      ///< a sample from this time on is in the steady window [s]
+  double reach_threshold;  ///< [m]
+};
+
+/// One lane's MetricsAccumulator::Sums (metrics.hpp), field for field, as
+/// the kernel accumulates them: add()'s operations in add()'s order.
+struct LaneMetrics {
+  double position_iae, position_ise, position_max, position_steady_max;
+  double heading_iae, heading_ise, heading_max;
+  double angular_accel_integral, linear_accel_integral, omega_command_variation, effort, torque_max;
+  double steady_pos, steady_head;
+  double steady_n, saturated, samples;  ///< counts (exact below 2⁵³)
+  bool above;
+  double last_above_t, first_t, last_t, last_omega, last_v, last_omega_c;
 };
 
 constexpr int kNetHidden = 10;
@@ -75,6 +90,8 @@ struct KernelOps {
   void (*destroy)(void* block);
   /// Advance chunk.periods periods; exotic[lane] becomes true (never false again).
   void (*advance)(void* block, const ChunkIO& chunk, bool* exotic);
+  /// The metrics' sums of every lane so far (out[lane], `lanes` of them).
+  void (*metrics)(const void* block, LaneMetrics* out);
 };
 
 const KernelOps& kernel_sse2();
