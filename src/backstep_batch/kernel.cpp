@@ -619,9 +619,6 @@ BACKSTEP_LANE_INLINE void plant_step(Block& b, const D torque[2], D t, HeadingLa
 
 // --------------------------------------------------------------- metrics
 
-/// lane_max with std::max's choice: (a < b) ? b : a.
-BACKSTEP_LANE_INLINE D std_max(D a, D b) { return (a < b) ? b : a; }
-
 /// MetricsAccumulator::add of the period's sample {t, e, v, ω, ω_c, τ,
 /// saturated} (Simulation's: the state measured at t, the step's outputs).
 BACKSTEP_LANE_INLINE void add_metrics(Block& b, D t, const StepOutput& o) {
@@ -631,13 +628,13 @@ BACKSTEP_LANE_INLINE void add_metrics(Block& b, D t, const StepOutput& o) {
   const D T = b.T;
   b.m_position_iae += ep * T;
   b.m_position_ise += ep * ep * T;
-  b.m_position_max = std_max(b.m_position_max, ep);
+  b.m_position_max = lane_max(b.m_position_max, ep);
   b.m_heading_iae += eh * T;
   b.m_heading_ise += eh * eh * T;
-  b.m_heading_max = std_max(b.m_heading_max, eh);
+  b.m_heading_max = lane_max(b.m_heading_max, eh);
   const auto steady = t >= b.steady_from;
   b.m_steady_pos = steady ? b.m_steady_pos + ep * ep : b.m_steady_pos;
-  b.m_position_steady_max = steady ? std_max(b.m_position_steady_max, ep) : b.m_position_steady_max;
+  b.m_position_steady_max = steady ? lane_max(b.m_position_steady_max, ep) : b.m_position_steady_max;
   b.m_steady_head = steady ? b.m_steady_head + eh * eh : b.m_steady_head;
   b.m_steady_n = steady ? b.m_steady_n + 1.0 : b.m_steady_n;
   const auto above = ~(ep < b.reach_threshold);
@@ -654,7 +651,7 @@ BACKSTEP_LANE_INLINE void add_metrics(Block& b, D t, const StepOutput& o) {
   b.m_last_omega_c = o.command[1];
   const D tr = o.torque[0], tl = o.torque[1];
   b.m_effort += (tr * tr + tl * tl) * T;
-  b.m_torque_max = std_max(std_max(b.m_torque_max, lane_abs(tr)), lane_abs(tl));  // std::max({m, |τ_R|, |τ_L|})
+  b.m_torque_max = lane_max(lane_max(b.m_torque_max, lane_abs(tr)), lane_abs(tl));  // std::max({m, |τ_R|, |τ_L|})
   b.m_saturated = o.saturated ? b.m_saturated + 1.0 : b.m_saturated;
   b.m_first_t = later ? b.m_first_t : t;
   b.m_last_t = t;

@@ -1,6 +1,7 @@
 // Lane vectors for the batch kernel: N doubles, one per run, as GCC vector
 // extensions. The same source gives SSE2, AVX2 or AVX-512 code depending on
-// the unit's -m flags (a vector of 32 doubles is 16, 8 or 4 registers).
+// the unit's -m flags; each kernel's N is one register's width (SSE2 2,
+// AVX2 4, AVX-512 8: src/backstep_batch/CMakeLists.txt).
 //
 // Every operation here is the IEEE operation the scalar core performs on
 // each lane, in the same order: + − × ÷ and √ are correctly rounded, so a
