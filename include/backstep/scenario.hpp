@@ -319,15 +319,11 @@ template <class Derived>
 void put_matrix_bytes(std::string& key, const Eigen::MatrixBase<Derived>& m) {
   for (Eigen::Index i = 0; i < m.size(); ++i) put_bytes(key, m.derived().coeff(i));
 }
-inline void put_robot_bytes(std::string& key, const RobotParams<double>& r) {
-  for (double v : {r.chassis_mass, r.chassis_inertia, r.wheel_mass, r.wheel_spin_inertia, r.wheel_diameter_inertia,
-                   r.wheel_radius, r.half_track, r.com_offset, r.com_height, r.caster_offset, r.friction_coefficient})
-    put_bytes(key, v);
-}
 }  // namespace detail
 
-/// Everything train_direct_model() reads from s, as bytes: equal keys,
-/// equal models (what the pre-trained models are kept under).
+/// Everything a pre-training (train_direct_model() with pretrain on and no
+/// weights given) reads from s, as bytes: equal keys, equal models (what
+/// the pre-trained models are kept under).
 inline std::string pretraining_key(const ScenarioConfig& s) {
   using detail::put_bytes;
   using detail::put_matrix_bytes;
@@ -340,11 +336,11 @@ inline std::string pretraining_key(const ScenarioConfig& s) {
   put_bytes(key, d.online);
   put_bytes(key, d.warmup_periods);
   put_matrix_bytes(key, d.dead_zone);
-  put_bytes(key, s.controller.pretrain);
-  key += s.controller.direct_model_weights_text;
-  key += '\0';
   // The identification run: the plant, the wheel loop, the period, the excitation.
-  detail::put_robot_bytes(key, s.plant.robot);
+  const RobotParams<double>& r = s.plant.robot;
+  for (double v : {r.chassis_mass, r.chassis_inertia, r.wheel_mass, r.wheel_spin_inertia, r.wheel_diameter_inertia,
+                   r.wheel_radius, r.half_track, r.com_offset, r.com_height, r.caster_offset, r.friction_coefficient})
+    put_bytes(key, v);
   put_bytes(key, s.plant.friction.viscous);
   const TorqueDisturbance<double>& td = s.plant.disturbance;
   put_matrix_bytes(key, td.bias);

@@ -37,16 +37,6 @@ const KernelOps& select_kernel(const std::string& requested) {
 #endif
 }
 
-// ------------------------------------------------- pre-training, shared
-
-using ModelPtr = std::shared_ptr<const DirectModel<double>>;
-
-/// adaptive-nn's model for the lanes: make_direct_model's, from the
-/// process's pre-trained models (one training a robot).
-ModelPtr direct_model_of(const ScenarioConfig& s) {
-  return std::make_shared<const DirectModel<double>>(make_direct_model<double>(s));
-}
-
 // ------------------------------------------------------------ the runs
 
 /// The scalar core's run: ScenarioRun's pieces, as simulate() runs them.
@@ -105,7 +95,7 @@ void row_major(const Eigen::MatrixBase<Derived>& m, double* out) {
 }
 
 /// A run as the kernel's numbers, taken from the same objects the scalar core builds.
-LaneParams lane_params(const ScenarioConfig& s, const std::string& type, const ModelPtr& model) {
+LaneParams lane_params(const ScenarioConfig& s, const std::string& type) {
   LaneParams p{};
   const SimulationParams<double> sim = s.simulation_params<double>();
   p.period = sim.control_period;
@@ -164,7 +154,7 @@ LaneParams lane_params(const ScenarioConfig& s, const std::string& type, const M
   p.leakage = t.leakage;
   p.min_damping = t.min_damping;
   if (type == "adaptive-nn") {
-    DirectModel<double> m(*model);
+    DirectModel<double> m = make_direct_model<double>(s);  // pre-trained once a robot (pretrained_models.hpp)
     m.reset();  // what Simulation::reset() does to the controller's copy
     row_major(m.net().V(), p.net_V);
     row_major(m.net().W(), p.net_W);
@@ -208,7 +198,6 @@ std::string trajectory_key(const ScenarioConfig& s) {
 
 struct Prepared {
   std::string controller;  // the type name
-  ModelPtr model;          // adaptive-nn
   bool batched = false;
   LaneParams lane{};
   long periods = 0;
@@ -357,7 +346,6 @@ std::vector<BatchRun> simulate_batch(const std::vector<ScenarioConfig>& scenario
     const ScenarioConfig& s = scenarios[i];
     Prepared& p = prepared[i];
     p.controller = options.controller.empty() ? s.controller.type : options.controller;
-    if (p.controller == "adaptive-nn") p.model = direct_model_of(s);
     const SimulationParams<double> sim = s.simulation_params<double>();
     throw_if_invalid(sim.validate());
     (void)make_trajectory<double>(s.trajectory);
@@ -365,7 +353,7 @@ std::vector<BatchRun> simulate_batch(const std::vector<ScenarioConfig>& scenario
     (void)make_controller<double>(s, p.controller);
     p.batched = unsupported(s, p.controller) == nullptr;
     if (!p.batched) continue;
-    p.lane = lane_params(s, p.controller, p.model);
+    p.lane = lane_params(s, p.controller);
     p.periods = sim.periods();
     p.substeps = sim.substeps;
     const auto [it, inserted] = trajectory_ids.emplace(trajectory_key(s), int(trajectories.size()));
