@@ -1,9 +1,12 @@
-// The README's result tables, recomputed and held to the digits printed
-// there. Each number in a table is read from README.md itself and must
-// equal the measurement to half a unit in its last printed digit (0.873
-// means [0.8725, 0.8735]; 2.4e-9 means [2.35e-9, 2.45e-9]); a percentage in
-// brackets likewise. A change that moves a figure fails here until the
-// README says the new figure; nothing is printed that is not checked.
+// The result tables of docs/results/comparison.md (the paper's results,
+// moved there from the README by issue 32), recomputed and held to the
+// digits printed there. Each number in a table is read from that file itself
+// and must equal the measurement to half a unit in its last printed digit
+// (0.873 means [0.8725, 0.8735]; 2.4e-9 means [2.35e-9, 2.45e-9]); a
+// percentage in brackets likewise. A change that moves a figure fails here
+// until the file says the new figure; nothing is printed that is not
+// checked. The README's headline table is rows of the adaptive-tuning table,
+// held equal to them cell by cell.
 // Double precision, the default scenario definitions (paper_scenario, which
 // a test holds equal to config/scenarios/).
 #include "test_support.hpp"
@@ -23,9 +26,13 @@ namespace {
 
 using Row = std::vector<std::string>;
 
-std::string readme_text() {
-  std::ifstream in(test::source_dir() + "/README.md");
-  EXPECT_TRUE(in) << "README.md not found";
+// The file the result tables live in, and the README that quotes one of them.
+const char* const kResults = "docs/results/comparison.md";
+const char* const kReadme = "README.md";
+
+std::string document_text(const std::string& file) {
+  std::ifstream in(test::source_dir() + "/" + file);
+  EXPECT_TRUE(in) << file << " not found";
   std::stringstream ss;
   ss << in.rdbuf();
   std::string s = ss.str();
@@ -39,14 +46,14 @@ std::string trim(const std::string& s) {
   return b == std::string::npos ? "" : s.substr(b, e - b + 1);
 }
 
-/// The first Markdown table after the line that contains `caption`: rows by
-/// their first cell (header and separator skipped).
-std::map<std::string, Row> readme_table(const std::string& caption) {
-  const std::string text = readme_text();
+/// The first Markdown table of `file` after the line that contains
+/// `caption`: rows by their first cell (header and separator skipped).
+std::map<std::string, Row> document_table(const std::string& file, const std::string& caption) {
+  const std::string text = document_text(file);
   std::map<std::string, Row> rows;
   std::size_t at = text.find(caption);
   if (at == std::string::npos) {
-    ADD_FAILURE() << "README.md has no line with \"" << caption << "\"";
+    ADD_FAILURE() << file << " has no line with \"" << caption << "\"";
     return rows;
   }
   std::istringstream lines(text.substr(at));
@@ -77,6 +84,9 @@ std::map<std::string, Row> readme_table(const std::string& caption) {
   }
   return rows;
 }
+
+/// A table of the results file (docs/results/comparison.md).
+std::map<std::string, Row> readme_table(const std::string& caption) { return document_table(kResults, caption); }
 
 struct Printed {
   double value = 0, half_unit = 0;
@@ -121,24 +131,24 @@ Printed printed_percent(const std::string& cell) {
 
 void expect_printed(const std::string& what, const std::string& cell, double measured) {
   const Printed p = printed_number(cell);
-  ASSERT_TRUE(p.found) << what << ": no number in README cell \"" << cell << "\"";
+  ASSERT_TRUE(p.found) << what << ": no number in the table's cell \"" << cell << "\"";
   // 1e-9 relative: a value exactly on a rounding boundary may print either way.
   EXPECT_LE(std::abs(measured - p.value), p.half_unit * (1 + 1e-9))
-      << what << ": README says " << cell << ", measured " << measured;
+      << what << ": the table says " << cell << ", measured " << measured;
 }
 
 void expect_printed_percent(const std::string& what, const std::string& cell, double measured_percent) {
   const Printed p = printed_percent(cell);
-  ASSERT_TRUE(p.found) << what << ": no (… %) in README cell \"" << cell << "\"";
+  ASSERT_TRUE(p.found) << what << ": no (… %) in the table's cell \"" << cell << "\"";
   EXPECT_LE(std::abs(measured_percent - p.value), p.half_unit * (1 + 1e-9))
-      << what << ": README says " << cell << ", measured " << measured_percent << " %";
+      << what << ": the table says " << cell << ", measured " << measured_percent << " %";
 }
 
 const Row& row(const std::map<std::string, Row>& t, const std::string& name, std::size_t cells) {
   static const Row empty(16);
   const auto it = t.find(name);
   if (it == t.end() || it->second.size() < cells) {
-    ADD_FAILURE() << "README table has no row \"" << name << "\" with " << cells << " cells";
+    ADD_FAILURE() << "The table has no row \"" << name << "\" with " << cells << " cells";
     return empty;
   }
   return it->second;
@@ -208,6 +218,18 @@ TEST(ReadmeFigures, ComputedTorqueTable) {
     int i = 1;
     for (const char* c : {"fixed", "computed-torque", "nn-computed-torque"})
       expect_printed(label + " " + c, r[i++], metrics_of(s, c).position_iae);
+  }
+}
+
+// The README's one table: rows of the adaptive-tuning table above, quoted
+// cell for cell, so the README prints no figure that is not checked.
+TEST(ReadmeFigures, HeadlineTableQuotesTheResults) {
+  const auto headline = document_table(kReadme, "## The result in one table");
+  const auto results = readme_table("Adaptive gain tuning, position IAE [m s]");
+  ASSERT_GE(headline.size(), 4u) << "README.md: the headline table has too few rows";
+  for (const auto& [name, cells] : headline) {
+    const Row& r = row(results, name, cells.size());
+    EXPECT_EQ(cells, r) << "README.md's headline row \"" << name << "\" differs from " << kResults;
   }
 }
 
