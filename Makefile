@@ -7,6 +7,8 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 WERROR ?= $(if $(CI),ON,OFF)
+# The exact PyPI versions every pip install of the makefiles takes (tools/pydeps.py, `make lock`).
+LOCK ?= requirements/lock.txt
 
 # Debian packages the build needs (see README "Dependencies").
 APT_PACKAGES := cmake ninja-build g++ ccache libeigen3-dev libyaml-cpp-dev libcli11-dev \
@@ -31,8 +33,10 @@ demo: deps $(BUILD)/build.ninja
 	./$(BUILD)/src/backstep demo --config-dir config --out out/demo
 	$(PY) -m backstep compare config/paper.yaml --out out/paper
 
+# ctest and pytest both run, whatever the other gives; the target fails if either failed or
+# ran no test (tools/run-tests.sh). Prerequisites: mk/python.mk's python-test-deps and the rest.
 test: build
-	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+	./tools/run-tests.sh $(BUILD) $(JOBS) $(PYTEST_RUN)
 
 clean:
 	rm -rf $(BUILD) out

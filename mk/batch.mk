@@ -16,8 +16,8 @@ BENCH_BATCH_STAMP := $(VENV)/.backstep-bench-batch-deps
 
 .PHONY: bench-batch bench-sweep
 
-$(BENCH_BATCH_STAMP): | $(VENV)/bin/python
-	$(PIP) install -q numba "jax[cpu]"
+$(BENCH_BATCH_STAMP): $(LOCK) | $(VENV)/bin/python
+	$(PIP_INSTALL) $(call reqs,bench)
 	@touch $@
 
 bench-batch: python $(BENCH_BATCH_STAMP)

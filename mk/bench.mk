@@ -51,5 +51,5 @@ bench-instr: bench-build
 # falls back to the CLI's log when the package is not importable (see the script).
 bench-numpy:
 	@mkdir -p $(BENCH_OUT)
-	@[ -x .venv/bin/python ] || { python3 -m venv .venv && .venv/bin/pip install -q numpy; }
+	@[ -x .venv/bin/python ] || { python3 -m venv .venv && .venv/bin/pip install -q -c requirements/lock.txt $(call reqs,core); }
 	$(BENCH_PY) bench/numpy_loop.py --scenario config/scenarios/circular.yaml --out $(BENCH_OUT)/numpy.json

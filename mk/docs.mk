@@ -13,7 +13,6 @@
 # in `make test` through pytest.
 
 DOCS_OUT ?= out/docs
-DOCS_PY_DEPS := "sphinx>=7,<9"
 # (python.mk may be read after this file: its names are spelt out here.)
 VENV ?= .venv
 DOCS_PY_STAMP := $(VENV)/.backstep-docs-deps
@@ -23,8 +22,8 @@ DOCS_PY_STAMP := $(VENV)/.backstep-docs-deps
 docs-deps:
 	@./tools/install-deps.sh doxygen
 
-$(DOCS_PY_STAMP): $(VENV)/.backstep-deps
-	$(PIP) install -q $(DOCS_PY_DEPS)
+$(DOCS_PY_STAMP): $(VENV)/.backstep-deps $(LOCK)
+	$(PIP_INSTALL) $(call reqs,docs)
 	@touch $@
 
 docs-cpp: docs-deps

@@ -6,17 +6,16 @@
 #
 # The notebook needs a kernel: nbclient, nbformat and ipykernel into .venv.
 
-EXAMPLES_PY_DEPS := nbclient nbformat ipykernel
 # (python.mk may be read after this file: its names are spelt out here.)
 VENV ?= .venv
 EXAMPLES_PY_STAMP := $(VENV)/.backstep-examples-deps
 
 .PHONY: examples-deps
 
-$(EXAMPLES_PY_STAMP): $(VENV)/.backstep-deps
-	$(PIP) install -q $(EXAMPLES_PY_DEPS)
+$(EXAMPLES_PY_STAMP): $(VENV)/.backstep-deps $(LOCK)
+	$(PIP_INSTALL) $(call reqs,notebooks)
 	@touch $@
 
 examples-deps: $(EXAMPLES_PY_STAMP)
 
-python-test: examples-deps
+python-test-deps: examples-deps

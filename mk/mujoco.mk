@@ -6,18 +6,18 @@
 #                         (open loop by timestep, the closed-loop table, friction sweep, payloads,
 #                         the hand-written robot of config/robots/); about 5 minutes on 2 cores
 #
-# MUJOCO_SPEC pins the PyPI requirement (the one of pyproject.toml's [mujoco] extra).
+# The version is requirements/lock.txt's (held at the one the figures were measured with:
+# requirements/hold.txt).
 
 # (mk/*.mk are read in name order, before python.mk: its VENV default, repeated.)
 VENV ?= .venv
-MUJOCO_SPEC ?= mujoco>=3.2
 MUJOCO_STAMP := $(VENV)/.backstep-mujoco
 MUJOCO_OUT ?= out/mujoco
 
 .PHONY: mujoco-install mujoco-report
 
-$(MUJOCO_STAMP): | $(VENV)/bin/python
-	$(PIP) install -q "$(MUJOCO_SPEC)"
+$(MUJOCO_STAMP): $(LOCK) | $(VENV)/bin/python
+	$(PIP_INSTALL) $(call reqs,mujoco)
 	@touch $@
 
 mujoco-install: $(MUJOCO_STAMP)
@@ -25,5 +25,5 @@ mujoco-install: $(MUJOCO_STAMP)
 mujoco-report: python mujoco-install
 	$(PY) -m backstep.mujoco.report --config config/paper.yaml --out $(MUJOCO_OUT)
 
-python-test: mujoco-install
+python-test-deps: mujoco-install
 demo: mujoco-install

@@ -17,8 +17,8 @@ PEERS_REPS ?= 5
 .PHONY: nmpc-deps bench-peers
 
 # $(PY) is defined in python.mk, read after this file: name the interpreter itself.
-$(NMPC_DEPS_STAMP): | $(VENV)/bin/python
-	$(PIP) install -q "casadi>=3.6"
+$(NMPC_DEPS_STAMP): $(LOCK) | $(VENV)/bin/python
+	$(PIP_INSTALL) $(call reqs,nmpc)
 	@touch $@
 
 nmpc-deps: $(NMPC_DEPS_STAMP)

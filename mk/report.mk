@@ -7,16 +7,13 @@
 #   make report-deps   the packages above into .venv (make demo and make test need them)
 #   make browser       Debian's chromium and a font for its screenshots (the browser test needs them)
 
-REPORT_PY_DEPS := "plotly>=7" "markdown-it-py>=3" "shapely>=2" \
-                  "mcap>=1.1" "mcap-protobuf-support>=0.5" "foxglove-schemas-protobuf>=0.3" \
-                  "pandas>=1.5" "playwright>=1.40"
 REPORT_DEPS_STAMP := $(VENV)/.backstep-report-deps
 BROWSER_PACKAGES := chromium fonts-liberation
 
 .PHONY: report-deps browser
 
-$(REPORT_DEPS_STAMP): mk/report.mk | $(PY)
-	$(PIP) install -q $(REPORT_PY_DEPS)
+$(REPORT_DEPS_STAMP): mk/report.mk $(LOCK) | $(PY)
+	$(PIP_INSTALL) $(call reqs,report mcap pandas test)
 	@touch $@
 
 report-deps: $(REPORT_DEPS_STAMP)
@@ -24,8 +21,7 @@ report-deps: $(REPORT_DEPS_STAMP)
 browser:
 	@./tools/install-deps.sh $(BROWSER_PACKAGES)
 
-# The tests that need these fail (instead of skipping) when they are missing.
-python-test: report-deps browser
-python-test: export BACKSTEP_TEST_STRICT = 1
+# The tests that need these fail (instead of skipping) when they are missing (BACKSTEP_TEST_STRICT).
+python-test-deps: report-deps browser
 demo: report-deps
 report: report-deps

@@ -13,14 +13,13 @@ SWEEP_CONFIG ?= config/sweeps/robustness.yaml
 SWEEP_OUT ?= out/sweep
 SWEEP_WORKERS ?=
 SWEEP_ARGS ?=
-SWEEP_PY_DEPS := "dask[distributed]>=2024.1" "pyarrow>=14" "tqdm>=4.66" "bokeh>=3.1"
 VENV ?= .venv
 SWEEP_DEPS_STAMP := $(VENV)/.backstep-sweep-deps
 
 .PHONY: sweep sweep-deps bench-sweep bench-sweep-engine
 
-$(SWEEP_DEPS_STAMP): | $(VENV)/bin/python
-	$(PIP) install -q $(SWEEP_PY_DEPS)
+$(SWEEP_DEPS_STAMP): $(LOCK) | $(VENV)/bin/python
+	$(PIP_INSTALL) $(call reqs,sweep)
 	@touch $@
 
 sweep-deps: $(SWEEP_DEPS_STAMP)
@@ -36,4 +35,4 @@ bench-sweep-engine: python sweep-deps
 bench-sweep: bench-sweep-engine
 
 # The sweep's tests (tests/python/test_sweep*.py) need the packages above.
-python-test: sweep-deps
+python-test-deps: sweep-deps

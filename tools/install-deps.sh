@@ -1,18 +1,30 @@
 #!/usr/bin/env bash
 # Install the Debian packages named on the command line that are missing.
-# Needs root (or sudo) only when something is missing.
+# Needs root (or sudo) only when something is missing. Afterwards, a package
+# whose installed version is not the one requirements/debian.txt names (the
+# version the figures were measured with) is said, not refused: Debian 12
+# keeps its packages' versions stable, and a point release moves only fixes.
 set -euo pipefail
+versions="$(dirname "$0")/../requirements/debian.txt"
 missing=()
 for pkg in "$@"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
-echo "install-deps: installing ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then
-  command -v sudo >/dev/null || { echo "install-deps: need root to install: ${missing[*]}" >&2; exit 1; }
-  SUDO=sudo
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "install-deps: need root to install: ${missing[*]}" >&2; exit 1; }
+    SUDO=sudo
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+[ -f "$versions" ] || exit 0
+for pkg in "$@"; do
+  measured=$(awk -v p="$pkg" '$1 == p {print $2}' "$versions")
+  [ -n "$measured" ] || continue
+  have=$(dpkg-query -W -f='${Version}' "$pkg" 2>/dev/null || true)
+  [ "$have" = "$measured" ] || echo "install-deps: note: $pkg $have installed; the figures were measured with $measured (requirements/debian.txt)"
+done
