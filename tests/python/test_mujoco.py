@@ -1,6 +1,8 @@
 """backstep.mujoco against the real MuJoCo: the generated model agrees with the planar plant,
 the loop gives the core's result object, bad models and keys give one clear error.
-Short runs only (the whole file takes a few seconds)."""
+Short runs only (the whole file takes a few seconds). Every engine run's log is checked finite
+(`_finite`): a NaN or Inf never reaches a log or a metric, whatever the MuJoCo version.
+Under `make test` (BACKSTEP_TEST_STRICT=1) a missing MuJoCo fails the file instead of skipping it."""
 
 from __future__ import annotations
 
@@ -13,7 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
+from conftest import optional
+
+mujoco = optional("mujoco", "mujoco")
 
 import backstep  # noqa: E402
 from backstep import mujoco as bm  # noqa: E402
@@ -21,6 +25,18 @@ from backstep import mujoco as bm  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "config" / "scenarios"
 ROBOTS = ROOT / "config" / "robots"
+
+
+def _finite(r):
+    """r (a SimulationResult or an EngineError's rows) with every log value and metric finite."""
+    columns = r if isinstance(r, dict) else {c: r.log[c] for c in r.log}
+    bad = [c for c, v in columns.items() if not np.all(np.isfinite(v))]
+    assert not bad, f"non-finite values in {bad}"
+    if not isinstance(r, dict):
+        # (reach time is NaN by definition when the error never settles: not an engine value)
+        assert all(math.isfinite(v) for k, v in r.metrics.items() if isinstance(v, float) and "reach" not in k), \
+            r.metrics
+    return r
 
 
 def _torque(t):
@@ -33,6 +49,7 @@ def test_open_loop_agrees_with_the_plant_and_converges_with_the_timestep(scenari
     path = SCENARIOS / f"{scenario}.yaml"
     coarse = bm.open_loop(path, _torque, timestep=2e-4, overrides={"duration": 1.5})
     fine = bm.open_loop(path, _torque, timestep=1e-4, overrides={"duration": 1.5})
+    assert np.all(np.isfinite(fine.engine)) and np.all(np.isfinite(coarse.engine))
     assert np.max(np.abs(fine.plant[:, 3])) > 0.2 and np.max(np.abs(fine.plant[:, 4])) > 0.5  # it really moves
     assert fine.v_error < 1e-3 and fine.omega_error < 1e-3, (fine.v_error, fine.omega_error)
     # First-order engine: half the step, about half the difference (a model error would not fall).
@@ -55,7 +72,7 @@ def test_normal_forces_at_rest_are_the_moment_balance():
 
 def test_closed_loop_is_backstep_simulate_on_the_engine(tmp_path):
     over = {"duration": 6.0}
-    r = bm.simulate(SCENARIOS / "circular.yaml", "fixed", over)
+    r = _finite(bm.simulate(SCENARIOS / "circular.yaml", "fixed", over))
     plant = backstep.simulate(SCENARIOS / "circular.yaml", "fixed", over)
     assert type(r) is type(plant) and r.engine.startswith("mujoco") and plant.engine == ""
     assert r.log.rows == plant.log.rows
@@ -71,7 +88,7 @@ def test_closed_loop_is_backstep_simulate_on_the_engine(tmp_path):
     assert acc.result().position_iae == pytest.approx(iae, rel=1e-12)
     for col in bm.EXTRA_COLUMNS:
         assert col in r.log and col in r.units
-    assert np.nanmax(r.log["slip_r"]) < 0.05  # μ = 1 holds a 0.5 m/s circle
+    assert np.max(r.log["slip_r"]) < 0.05  # μ = 1 holds a 0.5 m/s circle
     r.write_log_csv(tmp_path / "log.csv")
     header = (tmp_path / "log.csv").read_text().splitlines()[0].split(",")
     assert header == list(backstep.log_column_names) + list(bm.EXTRA_COLUMNS)
@@ -82,7 +99,8 @@ def test_closed_loop_is_backstep_simulate_on_the_engine(tmp_path):
 
 
 def _max_slip(r):
-    return float(np.nanmax(np.concatenate([r.log["slip_r"], r.log["slip_l"]])))
+    log = r if isinstance(r, dict) else r.log
+    return float(np.max(np.concatenate([log["slip_r"], log["slip_l"]])))
 
 
 def test_physical_limits_keep_the_chassis_on_its_caster():
@@ -91,8 +109,8 @@ def test_physical_limits_keep_the_chassis_on_its_caster():
     # level as it is at rest (contact penetration, < 1e-4 rad), and the engine still agrees with the plant.
     path = SCENARIOS / "circular.yaml"
     limits = {"duration": 1.5, "controller.limits.physical": True, "robot.friction_coefficient": 1.0}
-    free = bm.simulate(path, "computed-torque", {"duration": 1.5})
-    held = bm.simulate(path, "computed-torque", limits)
+    free = _finite(bm.simulate(path, "computed-torque", {"duration": 1.5}))
+    held = _finite(bm.simulate(path, "computed-torque", limits))
     assert -free.log["pitch"].min() > math.radians(1.0)
     assert np.abs(held.log["pitch"]).max() < 2e-4
     assert any(int(s) & int(backstep.Status.traction_limited) for s in held.log["status"])
@@ -104,15 +122,24 @@ def test_physical_limits_keep_the_chassis_on_its_caster():
 
 def test_physical_limits_turn_the_rectangle_corners_without_skidding():
     # At the rectangle's corners the controllers ask one wheel for ~10 N m where the floor carries
-    # mu N R / 2 per wheel: the wheel skids and the engine run ends on its back. The physical limits bound
-    # each wheel's torque to its share of the traction (traction_limits.hpp), not only the summed torque:
-    # the corners then turn on the engine as on the plant.
+    # mu N R / 2 per wheel: the wheel skids and the robot ends on its back. What ends the engine run then
+    # depends on the engine's version (MuJoCo 4.0 blows up numerically, 4.2 tumbles the robot to a pitch of
+    # 90 degrees): the test asserts the physical events, from the log up to the end: the wheels skid (a slip
+    # speed no rolling wheel has) and the run ends with the robot off its wheels or the engine lost, never
+    # with a NaN in the log. The physical limits bound each wheel's torque to its share of the traction
+    # (traction_limits.hpp), not only the summed torque: the corners then turn on the engine as on the plant.
     path = SCENARIOS / "rectangular.yaml"
-    short = {"duration": 17.0}  # past the first corners, where every unlimited run diverged by 16.4 s
-    with pytest.raises(RuntimeError, match="diverged"):
+    short = {"duration": 17.0}  # past the first corners, where every unlimited run ended by 16.4 s
+    with pytest.raises(bm.EngineError) as ended:
         bm.simulate(path, "fixed", short)
+    err = ended.value
+    assert err.cause in ("tumbled", "diverged", "non-finite", "airborne"), err.cause
+    assert 5.0 < err.t <= 17.0 and str(err).count("\n") == 0  # after the first corner, one line
+    skidded = _finite(err.rows)
+    assert len(skidded["t"]) == round(err.t / backstep.load_scenario(path).control_period)  # every row before t
+    assert _max_slip(skidded) > 0.5  # m/s: the skid the limits prevent (below 0.05 with them, below)
     limits = {**short, "controller.limits.physical": True, "robot.friction_coefficient": 1.0}
-    held = bm.simulate(path, "fixed", limits)
+    held = _finite(bm.simulate(path, "fixed", limits))
     assert held.faults == 0 and _max_slip(held) < 0.05
     iae, iae_p = held.metrics["position_iae_m_s"], backstep.simulate(path, "fixed", limits).metrics["position_iae_m_s"]
     assert abs(iae - iae_p) / iae_p < 0.02, (iae, iae_p)
@@ -123,7 +150,7 @@ def test_the_nmpc_plans_against_the_engine_as_on_the_plant():
     # engine's state, as backstep.simulate does with the plant's; the two runs agree.
     path = SCENARIOS / "circular.yaml"
     short = {"duration": 3.0}
-    engine = bm.simulate(path, "nmpc", short)
+    engine = _finite(bm.simulate(path, "nmpc", short))
     plant = backstep.simulate(path, "nmpc", short)
     assert engine.solver["solves"] == plant.solver["solves"] > 0 and engine.solver["failures"] == 0
     assert np.abs(engine.log["tau_r"]).max() > 0.5  # it drives, not a zero command
@@ -139,8 +166,8 @@ def test_a_slippery_floor_holds_with_the_wheel_torque_below_its_traction():
     robot = backstep.load_scenario(path).plant.robot
     n_r, n_l, _ = bm.static_normal_forces(robot, None, 0.0, [0.0, 0.0, 0.0])
     limit = 0.75 * mu * min(n_r, n_l) * robot.wheel_radius
-    r = bm.simulate(path, "fixed", {"duration": 8.0, "mujoco.floor_friction": mu,
-                                    "controller.wheel_pd.torque_max": limit})
+    r = _finite(bm.simulate(path, "fixed", {"duration": 8.0, "mujoco.floor_friction": mu,
+                                            "controller.wheel_pd.torque_max": limit}))
     e = np.hypot(r.log["e_x"], r.log["e_y"])
     assert _max_slip(r) > 0.1  # it does slip
     assert e[-100:].max() < 0.05 < e[:50].max() and r.faults == 0
@@ -169,7 +196,7 @@ def test_a_hand_written_robot_runs_through_the_same_loop():
     assert engine.half_track == pytest.approx(0.19)
     assert (engine.right.sign, engine.left.sign) == (-1.0, 1.0)  # its right axis points outwards
     assert engine.right.torque_per_ctrl == 2.0
-    r = bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", {"duration": 8.0}, model=model, **names)
+    r = _finite(bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", {"duration": 8.0}, model=model, **names))
     e = np.hypot(r.log["e_x"], r.log["e_y"])
     assert e[-100:].max() < 0.05 < e[:50].max()  # starts off the circle, is on it at the end
     assert r.faults == 0
@@ -254,3 +281,142 @@ def test_payload_on_a_hand_written_robot_is_carried_by_its_supports():
     added = np.sum(loads[1]) - np.sum(loads[0])
     assert added == pytest.approx(3.0 * 9.81, rel=5e-3), (loads, added)
     assert loads[1][1] - loads[0][1] > loads[1][0] - loads[0][0]  # to the left: the left wheel takes more
+
+
+def _resting_robot():
+    """The generated robot of the circular scenario, at rest on its supports; its free joint's qpos address."""
+    cfg = backstep.load_scenario(SCENARIOS / "circular.yaml")
+    robot = bm.make_robot(cfg)
+    robot.reset()
+    qa = int(robot.model.jnt_qposadr[robot._free])
+    return cfg, robot, qa
+
+
+def _check(robot, guard, t=1.0):
+    state = robot.state()
+    guard.check(t, state, robot.extras())
+
+
+def test_a_robot_off_its_wheels_ends_the_run_with_the_cause_and_the_time():
+    from backstep.mujoco.loop import _EngineGuard
+
+    cfg, robot, qa = _resting_robot()
+    guard = _EngineGuard(robot, cfg.control_period)
+    _check(robot, guard)  # at rest: on its wheels, both loaded
+    # Pitched about the axle by just under, then just over, the tumble angle.
+    for angle in (bm.TUMBLE_ANGLE - 0.02, bm.TUMBLE_ANGLE + 0.02):
+        quat = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(quat, np.array([0.0, 1.0, 0.0]), angle)
+        robot.data.qpos[qa + 3:qa + 7] = quat
+        state, extras = robot.state(), robot.extras()
+        assert abs(extras[bm.EXTRA_COLUMNS.index("pitch")]) == pytest.approx(angle, abs=1e-3)
+        guard = _EngineGuard(robot, cfg.control_period)
+        if angle < bm.TUMBLE_ANGLE:
+            guard.check(2.5, state, extras)  # steep, but on its wheels (a wheel may be unloaded for a while)
+            continue
+        with pytest.raises(bm.EngineError, match=r"tumbled at t = 2\.5 s \(pitch") as e:
+            guard.check(2.5, state, extras)
+        assert e.value.cause == "tumbled" and e.value.t == 2.5
+
+
+def test_a_wheel_off_the_floor_for_good_ends_the_run_and_a_short_lift_does_not():
+    from backstep.mujoco.loop import _EngineGuard
+
+    cfg, robot, qa = _resting_robot()
+    T = cfg.control_period
+    robot.data.qpos[qa + 2] += 0.5  # the whole robot half a metre above the floor: no wheel loaded
+    limit = round(bm.AIRBORNE_SECONDS / T)
+    guard = _EngineGuard(robot, T)
+    state = robot.state()
+    extras = robot.extras()
+    assert extras[bm.EXTRA_COLUMNS.index("normal_r")] == 0.0 and extras[bm.EXTRA_COLUMNS.index("slip_r")] == 0.0
+    for k in range(limit - 1):  # up to AIRBORNE_SECONDS less one period: a bump, carried on
+        guard.check(k * T, state, extras)
+    with pytest.raises(bm.EngineError, match=r"right wheel has carried no load since t = 0 s") as e:
+        guard.check((limit - 1) * T, state, extras)
+    assert e.value.cause == "airborne"
+    # One loaded period resets the count.
+    guard = _EngineGuard(robot, T)
+    for k in range(limit - 1):
+        guard.check(k * T, state, extras)
+    robot.data.qpos[qa + 2] -= 0.5
+    guard.check(limit * T, robot.state(), robot.extras())
+    assert guard.unloaded == [0, 0]
+
+
+def test_a_non_finite_engine_state_is_an_error_not_a_log_row():
+    from backstep.mujoco.loop import _EngineGuard
+
+    cfg, robot, qa = _resting_robot()
+    state, extras = robot.state(), robot.extras()
+    for i, bad in ((3, math.nan), (0, math.inf)):
+        s = state.copy()
+        s[i] = bad
+        with pytest.raises(bm.EngineError, match=r"not finite at t = 0\.5 s") as e:
+            _EngineGuard(robot, cfg.control_period).check(0.5, s, extras)
+        assert e.value.cause == "non-finite" and ("v" if i == 3 else "x") in str(e.value)
+    robot.data.qvel[0] = math.nan
+    with pytest.raises(bm.EngineError, match="qvel is not finite") as e:
+        bm.loop._check_engine(robot, 0.5, [])
+    assert e.value.cause == "non-finite"
+
+
+_SMALL = dict(right_wheel="drive_R", left_wheel="drive_L", base="base_link")
+_NOSE_WHEEL = """      <body name="nose_wheel" pos="0.18 0 -0.05">
+        <joint name="nose_hinge" type="hinge" axis="0 1 0"/>
+        <geom name="nose_tyre" type="cylinder" size="0.02 0.01" euler="90 0 0" friction="0.9 0.005 0.0001"/>
+      </body>
+"""
+
+
+def _small_wheels_variant(tmp_path, *, nose_wheel=False, ctrlrange=None):
+    xml = (ROBOTS / "small_wheels.xml").read_text()
+    if nose_wheel:  # a hinged wheel with friction ahead of the axle, on the floor beside the caster
+        xml = xml.replace('      <body name="wheel_R"', _NOSE_WHEEL + '      <body name="wheel_R"', 1)
+    if ctrlrange is not None:
+        xml = xml.replace('gear="2"/>', f'gear="2" ctrlrange="{-ctrlrange} {ctrlrange}"/>')
+    path = tmp_path / "variant.xml"
+    path.write_text(xml)
+    return path
+
+
+def test_a_third_wheel_on_the_floor_is_refused_or_run_with_a_warning(tmp_path):
+    plain = bm.EngineRobot.from_file(ROBOTS / "small_wheels.xml", **_SMALL)
+    plain.reset()
+    assert plain.extra_supports() == []  # its rear ball is frictionless: the planar model's caster
+    model = _small_wheels_variant(tmp_path, nose_wheel=True)
+    robot = bm.EngineRobot.from_file(model, **_SMALL)
+    robot.reset()
+    said, = robot.extra_supports()
+    assert "'nose_wheel'" in said and "friction" in said
+    over = {"duration": 2.0}
+    with pytest.raises(bm.ModelError, match=r"body 'nose_wheel'.*planar model has only the two wheels"):
+        bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", over, model=model, **_SMALL)
+    r = _finite(bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", over, model=model, on_mismatch="warn", **_SMALL))
+    assert len(r.warnings) == 1 and "'nose_wheel'" in r.warnings[0]
+    r.write_metrics_json(tmp_path / "metrics.json")
+    assert json.loads((tmp_path / "metrics.json").read_text())["warnings"] == r.warnings
+    with pytest.raises(ValueError, match="on_mismatch = 'maybe'"):
+        bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", over, model=model, on_mismatch="maybe", **_SMALL)
+
+
+def test_the_log_holds_the_torque_the_engine_applied_not_the_one_asked(tmp_path):
+    # Motors limited to ctrl 1 x gear 2 = 2 N m at the wheel, the controller allowed 3.5 N m.
+    model = _small_wheels_variant(tmp_path, ctrlrange=1.0)
+    robot = bm.EngineRobot.from_file(model, **_SMALL)
+    assert robot.torque_limit() == pytest.approx(2.0)
+    assert np.allclose(robot.delivered([3.5, -0.7]), [2.0, -0.7])
+    robot.reset()
+    robot.apply_torque([3.5, -3.5])
+    robot.step()
+    engine = [w.sign * robot.data.qfrc_actuator[w.dof] for w in (robot.right, robot.left)]
+    assert np.allclose(engine, robot.delivered([3.5, -3.5]), atol=1e-12)  # what MuJoCo applied
+    over = {"duration": 3.0, "controller.wheel_pd.torque_max": 3.5}
+    with pytest.raises(bm.ModelError, match=r"deliver at most 2 N m.*torque_max = 3\.5: set it to 2 or less"):
+        bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", over, model=model, **_SMALL)
+    r = _finite(bm.simulate(ROBOTS / "small_wheels.yaml", "fixed", over, model=model, on_mismatch="warn", **_SMALL))
+    asked = np.abs(np.concatenate([r.log["tau_r"], r.log["tau_l"]]))
+    applied = np.abs(np.concatenate([r.log["tau_r_applied"], r.log["tau_l_applied"]]))
+    assert asked.max() > 2.5 and applied.max() <= 2.0 + 1e-12  # asked above what the motors have
+    assert np.array_equal(applied, np.minimum(asked, 2.0))
+    assert r.warnings and "deliver at most 2" in r.warnings[0]

@@ -11,7 +11,7 @@ import json
 import os
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any, Dict, Iterator, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Dict, Iterator, List, Optional, Sequence, Union
 
 import numpy as np
 
@@ -128,12 +128,13 @@ class SimulationResult:
     - ``solver``, ``solve_seconds``: for nmpc, the solves' summary (count, failures, held
       periods, iterations, median and worst wall time) and every solve's wall time; else None
     - ``engine``: what stood in the plant's place ("" for the core's plant, e.g. "mujoco 4.0.1")
+    - ``warnings``: what the run's loop said of it (backstep.mujoco's on_mismatch="warn"); else []
     - ``to_pandas()``: the log as a DataFrame; ``plot()``: the paper's figures;
       ``to_mcap(path)``: the run for Foxglove; ``write_log_csv``, ``write_metrics_json``: as the CLI
     """
 
     __slots__ = ("_run", "log", "units", "metrics", "metrics_document", "scenario", "controller", "config", "faults",
-                 "solver", "solve_seconds", "engine")
+                 "solver", "solve_seconds", "engine", "warnings")
 
     def __init__(self, run: Union[_core.ScenarioRun, _core.ScenarioRunFloat, _core.RecordedRun]):
         self._run = run  # owns the log buffer; the views keep it alive too
@@ -149,6 +150,7 @@ class SimulationResult:
         self.faults: int = run.faults
         self.solver: Optional[Dict[str, Any]] = None
         self.solve_seconds: Optional[np.ndarray] = None
+        self.warnings: List[str] = []
 
     @property
     def run(self) -> Union[_core.ScenarioRun, _core.ScenarioRunFloat, _core.RecordedRun]:
@@ -160,9 +162,12 @@ class SimulationResult:
         self._run.write_log_csv(os.fspath(path))
 
     def write_metrics_json(self, path: Union[str, "os.PathLike[str]"]) -> None:
-        """The metrics as the CLI's metrics.json."""
+        """The metrics as the CLI's metrics.json (with a "warnings" list when the run has any)."""
+        text = self._run.metrics_json(2)
+        if self.warnings:
+            text = json.dumps({**json.loads(text), "warnings": list(self.warnings)}, indent=2)
         with open(path, "w", encoding="utf-8") as f:
-            f.write(self._run.metrics_json(2) + "\n")
+            f.write(text + "\n")
 
     def to_pandas(self) -> "pandas.DataFrame":
         """The log as a pandas DataFrame indexed by time ``t`` [s], one column per

@@ -14,7 +14,10 @@ wheels that may slip.
   normal forces;
 - :func:`simulate`: backstep.simulate with MuJoCo in the plant's place; the
   same SimulationResult (log columns of the core plus ``EXTRA_COLUMNS``);
-- :func:`open_loop`: the same torques on the engine and on the plant.
+- :func:`open_loop`: the same torques on the engine and on the plant;
+- :class:`EngineError`: a run the engine cannot carry on faithfully (diverged,
+  non-finite, tumbled, a wheel off the floor for good) ends with it, naming the
+  time and the cause and carrying the log up to then; no log holds a NaN.
 
 Command line: ``python -m backstep mujoco SCENARIO.yaml --controller C
 [--model robot.xml] --out DIR``. Scenario keys: ``mujoco.floor_friction``,
@@ -27,11 +30,12 @@ except ImportError as e:  # pragma: no cover - depends on the installation
     raise ImportError("backstep.mujoco needs MuJoCo: pip install '.[mujoco]' from the repository "
                       "(or pip install mujoco)") from e
 
-from .loop import OpenLoop, engine_name, make_robot, open_loop, run_loop, simulate
+from .loop import (AIRBORNE_SECONDS, TUMBLE_ANGLE, EngineError, OpenLoop, engine_name, make_robot, mismatches,
+                   open_loop, run_loop, simulate)
 from .model import (BASE_BODY, LEFT_WHEEL, RIGHT_WHEEL, Geometry, ModelError, generate_mjcf, geometry_of,
                     scenario_mjcf, static_normal_forces)
 from .robot import EXTRA_COLUMNS, EXTRA_UNITS, EngineRobot
 
-__all__ = ["BASE_BODY", "EXTRA_COLUMNS", "EXTRA_UNITS", "EngineRobot", "Geometry", "LEFT_WHEEL", "ModelError",
-           "OpenLoop", "RIGHT_WHEEL", "engine_name", "generate_mjcf", "geometry_of", "make_robot", "open_loop",
-           "run_loop", "scenario_mjcf", "simulate", "static_normal_forces"]
+__all__ = ["AIRBORNE_SECONDS", "BASE_BODY", "EXTRA_COLUMNS", "EXTRA_UNITS", "EngineError", "EngineRobot", "Geometry", "LEFT_WHEEL", "ModelError",
+           "OpenLoop", "RIGHT_WHEEL", "engine_name", "generate_mjcf", "geometry_of", "make_robot", "mismatches", "open_loop",
+           "run_loop", "scenario_mjcf", "simulate", "static_normal_forces", "TUMBLE_ANGLE"]

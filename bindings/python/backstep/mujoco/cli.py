@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 __all__ = ["add_arguments", "run"]
 
@@ -31,6 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--figures", action="store_true", help="also write the paper's seven figures of the engine run")
+    p.add_argument("--on-mismatch", choices=("refuse", "warn"), default="refuse",
+                   help="a model with supports or actuators the planar model does not have: refuse it (default) "
+                        "or run it with a warning (stderr and metrics.json)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,7 +43,9 @@ def run(args: argparse.Namespace) -> int:
     from .loop import simulate
 
     r = simulate(args.scenario, args.controller, args.set, model=args.model, right_wheel=args.right_wheel,
-                 left_wheel=args.left_wheel, base=args.base)
+                 left_wheel=args.left_wheel, base=args.base, on_mismatch=args.on_mismatch)
+    for w in r.warnings:
+        print(f"backstep: warning: {w}", file=sys.stderr)
     planar = plant_simulate(args.scenario, args.controller, args.set)
     os.makedirs(args.out, exist_ok=True)
     r.write_log_csv(os.path.join(args.out, "log.csv"))
@@ -54,17 +60,11 @@ def run(args: argparse.Namespace) -> int:
     iae, iae_p = m["position_iae_m_s"], mp["position_iae_m_s"]
     log = r.log
     print(f"{r.scenario} ({r.controller}) on {r.engine}: position IAE {iae:.4g} m s (planar plant {iae_p:.4g}, "
-          f"{100 * (iae - iae_p) / iae_p:+.2f} %), max slip {_nanmax(log['slip_r'], log['slip_l']):.3g} m/s, "
+          f"{100 * (iae - iae_p) / iae_p:+.2f} %), max slip {max(log['slip_r'].max(), log['slip_l'].max()):.3g} m/s, "
           f"pitch [{_deg(log['pitch'].min()):.2f}, {_deg(log['pitch'].max()):.2f}] deg, "
           f"min caster/chassis load {log['normal_other'].min():.3g} N -> {args.out}")
     return 0
 
-
-def _nanmax(*columns) -> float:
-    import numpy as np
-
-    values = np.concatenate(columns)
-    return float(np.nanmax(values)) if np.any(np.isfinite(values)) else float("nan")
 
 
 def _deg(x: float) -> float:

@@ -16,7 +16,7 @@ import math
 import os
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Callable, Iterator, List, Optional, Sequence, Union
+from typing import Callable, Dict, Iterator, List, Optional, Sequence, Union
 
 import mujoco
 import numpy as np
@@ -27,9 +27,32 @@ from .._yaml import Overrides
 from .model import BASE_BODY, LEFT_WHEEL, RIGHT_WHEEL, Geometry, ModelError, scenario_mjcf
 from .robot import EXTRA_COLUMNS, EXTRA_UNITS, EngineRobot
 
-__all__ = ["simulate", "make_robot", "run_loop", "open_loop", "OpenLoop", "engine_name"]
+__all__ = ["simulate", "make_robot", "run_loop", "mismatches", "open_loop", "OpenLoop", "engine_name", "EngineError",
+           "TUMBLE_ANGLE", "AIRBORNE_SECONDS"]
 
 ModelPath = Union[str, "os.PathLike[str]"]
+
+#: |pitch| or |roll| beyond this [rad] and the robot is no longer on its wheels, the planar model's premise.
+TUMBLE_ANGLE = math.radians(60.0)
+#: A wheel carrying no load for this long [s] has left the floor for good (a bump lifts it for a few periods).
+AIRBORNE_SECONDS = 1.0
+
+
+class EngineError(RuntimeError):
+    """The engine run ended before its duration, at `t` [s], for `cause`:
+
+    - ``"diverged"``: MuJoCo's bad-state warnings (it would reset its data: a silent jump);
+    - ``"non-finite"``: a state, contact force or slip value that is NaN or Inf;
+    - ``"tumbled"``: |pitch| or |roll| beyond :data:`TUMBLE_ANGLE`;
+    - ``"airborne"``: a wheel without load for :data:`AIRBORNE_SECONDS`.
+
+    `rows` is the log up to `t` (column name -> array: the core's columns, then EXTRA_COLUMNS),
+    every value finite, so the events before the end can be read; None from open_loop."""
+
+    def __init__(self, message: str, cause: str, t: float) -> None:
+        super().__init__(message)
+        self.cause, self.t = cause, t
+        self.rows: Optional[Dict[str, np.ndarray]] = None
 
 
 def engine_name() -> str:
@@ -88,11 +111,33 @@ def _with_payload(robot: EngineRobot, path: ModelPath, mass: float, offset: Sequ
     return EngineRobot(spec.compile(), source=os.fspath(path), **names)
 
 
-def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional[str] = "fixed") -> SimulationResult:
-    """One scenario with one controller (None: the scenario's controller.type) against `robot`."""
+def mismatches(cfg: _core.ScenarioConfig, robot: EngineRobot) -> List[str]:
+    """What of `robot` (at rest after reset) the planar model and the scenario do not have: supports
+    with friction besides the two wheels (EngineRobot.extra_supports), actuators weaker than the
+    controller's torque limit. One sentence each; empty when the engine runs the scenario's robot."""
+    found = [f"{robot.source}: {s}: the planar model has only the two wheels and a frictionless caster"
+             for s in robot.extra_supports()]
+    limit, asked = robot.torque_limit(), cfg.controller.backstepping.wheel_pd.torque_max
+    if limit < asked * (1 - 1e-9):
+        found.append(f"{robot.source}: the wheel actuators deliver at most {limit:.4g} N m (their ctrlrange / "
+                     f"forcerange), below controller.wheel_pd.torque_max = {asked:g}: set it to {limit:.4g} or less")
+    return found
+
+
+def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional[str] = "fixed", *,
+             on_mismatch: str = "refuse") -> SimulationResult:
+    """One scenario with one controller (None: the scenario's controller.type) against `robot`.
+
+    on_mismatch: what to do with a robot the planar model cannot stand for (:func:`mismatches`):
+    ``"refuse"`` (ModelError naming each) or ``"warn"`` (run; the sentences in result.warnings)."""
+    if on_mismatch not in ("refuse", "warn"):
+        raise ValueError(f"on_mismatch = {on_mismatch!r}: expected 'refuse' or 'warn'")
     T = cfg.control_period
     n = _steps_per_period(cfg, robot.timestep, robot.source)
     robot.reset(cfg.initial_pose, cfg.initial_velocity)
+    found = mismatches(cfg, robot)
+    if found and on_mismatch == "refuse":
+        raise ModelError("; ".join(found) + " (on_mismatch='warn', or --on-mismatch warn, runs it anyway)")
     trajectory = _core.make_trajectory(cfg.trajectory)
     ctrl = _core.make_controller(cfg, controller or "")
     _check_supported(cfg)
@@ -106,10 +151,11 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     ctrl.reset(state)
     with _engine_warnings() as messages:
         faults = _loop(robot, ctrl, trajectory, disturbance if disturbed else None, periods, T, n, log, extra,
-                       messages, planner)
+                       messages, planner, _EngineGuard(robot, T))
     run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
                             engine=engine_name())
     result = SimulationResult(run)
+    result.warnings = found
     if planner is not None:
         from ..nmpc import _summary
 
@@ -163,14 +209,19 @@ def _check_supported(cfg: _core.ScenarioConfig) -> None:
 
 
 def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: float, n: int, log: np.ndarray,
-          extra: np.ndarray, messages: Sequence[str], planner: Optional[_Planner] = None) -> int:
-    """Fill log and extra; the number of faulted steps."""
+          extra: np.ndarray, messages: Sequence[str], planner: Optional[_Planner], guard: "_EngineGuard") -> int:
+    """Fill log and extra; the number of faulted steps. An EngineError carries the rows before it."""
     h = robot.timestep
     zero = np.zeros(2)
     faults = 0
     state = robot.state()
     for k in range(periods):
         t = k * T
+        try:
+            guard.check(t, state, robot.extras())
+        except EngineError as e:
+            e.rows = dict(zip([*_core.log_column_names, *EXTRA_COLUMNS], np.hstack([log[:k], extra[:k]]).T))
+            raise
         ref = trajectory.sample(t)
         if planner is not None and np.all(np.isfinite(state)):
             planner.set_command(t, ref, state)
@@ -179,8 +230,8 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
         if _core.is_fault(out.status):
             torque = zero
             faults += 1
-        log[k] = _row(t, state, ref, out, torque)
-        extra[k] = robot.extras()
+        log[k] = _row(t, state, ref, out, torque, robot.delivered(torque))
+        extra[k] = guard.extras
         if disturbance is not None:
             held = torque + (disturbance.noise_at(k) if hasattr(disturbance, "noise_at") else 0.0)
             for i in range(n):
@@ -189,21 +240,26 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
         else:
             robot.apply_torque(torque)
             robot.step(n)
-        _check_engine(robot, t + T, messages)
+        try:
+            _check_engine(robot, t + T, messages)
+        except EngineError as e:
+            e.rows = dict(zip([*_core.log_column_names, *EXTRA_COLUMNS], np.hstack([log[:k + 1], extra[:k + 1]]).T))
+            raise
         state = robot.state()
     return faults
 
 
-def _row(t: float, state: np.ndarray, ref, out, torque: np.ndarray) -> list:
-    """One LogRow, by column name (the core's order, whatever it is)."""
+def _row(t: float, state: np.ndarray, ref, out, torque: np.ndarray, applied: np.ndarray) -> list:
+    """One LogRow, by column name (the core's order, whatever it is); `applied`: what the engine's
+    actuators deliver of `torque` (EngineRobot.delivered)."""
     e, c, g, ev = out.error, out.command, out.gains, out.velocity_error
     value = {"t": t, "x": state[0], "y": state[1], "theta": state[2], "x_r": ref.pose[0], "y_r": ref.pose[1],
              "theta_r": ref.pose[2], "v_r": ref.v, "omega_r": ref.omega, "e_x": e[0], "e_y": e[1], "e_theta": e[2],
              "v": state[3], "omega": state[4], "v_c": c[0], "omega_c": c[1], "tau_r": torque[0], "tau_l": torque[1],
              "k_x": g[0], "k_y": g[1], "k_theta": g[2], "e_v": ev[0], "e_omega": ev[1], "status": int(out.status),
-             # The controller sees the engine's true state; the motors apply what it asks.
+             # The controller sees the engine's true state.
              "x_m": state[0], "y_m": state[1], "theta_m": state[2], "v_m": state[3], "omega_m": state[4],
-             "tau_r_applied": torque[0], "tau_l_applied": torque[1]}
+             "tau_r_applied": applied[0], "tau_l_applied": applied[1]}
     try:
         return [value[name] for name in _core.log_column_names]
     except KeyError as missing:
@@ -228,29 +284,66 @@ def _engine_warnings() -> Iterator[List[str]]:
 
 def _check_engine(robot: EngineRobot, t: float, messages: Sequence[str]) -> None:
     # MuJoCo resets its data on a diverged state and warns: that would be a silent jump.
-    bad = any(robot.data.warning[int(w)].number for w in _DIVERGED)
-    if bad or not np.all(np.isfinite(robot.data.qpos)):
+    d = robot.data
+    if any(d.warning[int(w)].number for w in _DIVERGED):
         said = f" ({messages[-1]})" if messages else ""
-        raise RuntimeError(f"{robot.source}: the engine diverged before t = {t:.4g} s{said}: a wheel skidding over "
-                           f"its traction limit, or too long a mujoco.timestep")
+        raise EngineError(f"{robot.source}: the engine diverged before t = {t:.4g} s{said}: a wheel skidding over "
+                          f"its traction limit, or too long a mujoco.timestep", "diverged", t)
+    for name in ("qpos", "qvel", "qacc"):
+        if not np.all(np.isfinite(getattr(d, name))):
+            raise EngineError(f"{robot.source}: the engine's {name} is not finite before t = {t:.4g} s: "
+                              f"too long a mujoco.timestep, or a model the engine cannot integrate", "non-finite", t)
+
+
+class _EngineGuard:
+    """The checks of each period's engine state: finite, on its wheels, both wheels on the floor
+    (a wheel may leave it for less than AIRBORNE_SECONDS). `extras` keeps the last period's EXTRA_COLUMNS."""
+
+    def __init__(self, robot: EngineRobot, period: float) -> None:
+        self.robot, self.period = robot, period
+        self.unloaded = [0, 0]  # periods each wheel has carried no load in a row
+        self.extras = np.zeros(len(EXTRA_COLUMNS))
+
+    def check(self, t: float, state: np.ndarray, extras: np.ndarray) -> None:
+        src = self.robot.source
+        if not (np.all(np.isfinite(state)) and np.all(np.isfinite(extras))):
+            bad = [n for n, v in zip(("x", "y", "theta", "v", "omega", *EXTRA_COLUMNS), [*state, *extras])
+                   if not math.isfinite(v)]
+            raise EngineError(f"{src}: the engine's {', '.join(bad)} not finite at t = {t:.4g} s", "non-finite", t)
+        pitch, roll = extras[EXTRA_COLUMNS.index("pitch")], extras[EXTRA_COLUMNS.index("roll")]
+        if max(abs(pitch), abs(roll)) > TUMBLE_ANGLE:
+            raise EngineError(f"{src}: the robot tumbled at t = {t:.4g} s (pitch {math.degrees(pitch):.1f} deg, roll "
+                              f"{math.degrees(roll):.1f} deg, beyond {math.degrees(TUMBLE_ANGLE):.0f}): it is no "
+                              f"longer on its wheels, the planar model's premise", "tumbled", t)
+        limit = max(1, int(round(AIRBORNE_SECONDS / self.period)))
+        for k, side in enumerate(("right", "left")):
+            loaded = extras[EXTRA_COLUMNS.index(f"normal_{side[0]}")] > 0.0
+            self.unloaded[k] = 0 if loaded else self.unloaded[k] + 1
+            if self.unloaded[k] >= limit:
+                raise EngineError(f"{src}: the {side} wheel has carried no load since t = "
+                                  f"{t - (limit - 1) * self.period:.4g} s (at t = {t:.4g} s): it left the floor, "
+                                  f"which the planar model cannot follow", "airborne", t)
+        self.extras = extras
 
 
 def simulate(scenario: ScenarioLike, controller: Optional[str] = "fixed", overrides: Overrides = None, *,
              model: Optional[ModelPath] = None, right_wheel: str = RIGHT_WHEEL, left_wheel: str = LEFT_WHEEL,
              base: str = BASE_BODY, geometry: Optional[Geometry] = None,
-             contact_time_constant: Optional[float] = None) -> SimulationResult:
+             contact_time_constant: Optional[float] = None, on_mismatch: str = "refuse") -> SimulationResult:
     """backstep.simulate with MuJoCo in the plant's place; returns the same SimulationResult.
 
     scenario, controller, overrides: as backstep.simulate. model: an MJCF file (default: generated
     from the scenario's plant); right_wheel, left_wheel: its wheel joints or actuators; base: its
     base body. The log has the core's columns plus EXTRA_COLUMNS (slip_r, slip_l, pitch, roll,
     normal_r, normal_l, normal_other). geometry, contact_time_constant: of the generated model
-    (model.generate_mjcf). Raises ConfigError / ModelError (ValueErrors) for bad input.
+    (model.generate_mjcf). on_mismatch: as run_loop ("refuse" a model with supports or actuators
+    the planar model does not have, or "warn"). Raises ConfigError / ModelError (ValueErrors) for
+    bad input, EngineError when the engine cannot carry the run on.
     """
     cfg = scenario_config(scenario, overrides)
     robot = make_robot(cfg, model, right_wheel=right_wheel, left_wheel=left_wheel, base=base, geometry=geometry,
                        contact_time_constant=contact_time_constant)
-    return run_loop(cfg, robot, controller)
+    return run_loop(cfg, robot, controller, on_mismatch=on_mismatch)
 
 
 @dataclass

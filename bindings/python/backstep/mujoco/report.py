@@ -19,7 +19,6 @@ import json
 import math
 import multiprocessing
 import os
-import re
 import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
@@ -55,11 +54,12 @@ def open_loop_torque(t: float) -> Tuple[float, float]:
 def _engine_metrics(r: Any) -> Dict[str, Any]:
     log = r.log
     slips = np.concatenate([log["slip_r"], log["slip_l"]])
+    loads = np.concatenate([log["normal_r"], log["normal_l"]])
     return {
         "iae": r.metrics["position_iae_m_s"],
         "steady_rms": r.metrics["position_steady_state_rms_m"],
-        "max_slip": float(np.nanmax(slips)) if np.any(np.isfinite(slips)) else None,
-        "airborne_wheel_fraction": float(np.mean(np.isnan(slips))),
+        "max_slip": float(np.max(slips)),
+        "airborne_wheel_fraction": float(np.mean(loads <= 0.0)),
         "pitch_min_deg": math.degrees(float(np.min(log["pitch"]))),
         "pitch_max_deg": math.degrees(float(np.max(log["pitch"]))),
         "roll_max_deg": math.degrees(float(np.max(np.abs(log["roll"])))),
@@ -72,7 +72,7 @@ def engine_run(args: Tuple[str, str, Sequence[str], Dict[str, Any]]) -> Dict[str
     """One scenario x controller x overrides on MuJoCo and on the plant (a process-pool job).
     args: (scenario path, controller, overrides, extra keyword arguments of simulate)."""
     from .. import simulate as plant_simulate
-    from .loop import simulate
+    from .loop import EngineError, simulate
 
     path, controller, overrides, kw = args
     plant = plant_simulate(path, controller, list(overrides))
@@ -83,10 +83,8 @@ def engine_run(args: Tuple[str, str, Sequence[str], Dict[str, Any]]) -> Dict[str
         r = simulate(path, controller, list(overrides), **kw)
         out.update(_engine_metrics(r))
         out["relative"] = (out["iae"] - out["iae_plant"]) / out["iae_plant"]
-    except RuntimeError as e:  # the engine diverged: reported, not hidden
-        out["status"], out["detail"] = "diverged", str(e)
-        at = re.search(r"before t = ([0-9.eE+-]+) s", str(e))
-        out["diverged_at"] = float(at.group(1)) if at else None
+    except EngineError as e:  # the engine run ended early (diverged, tumbled, ...): reported, not hidden
+        out["status"], out["detail"], out["cause"], out["diverged_at"] = "diverged", str(e), e.cause, e.t
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -195,6 +193,11 @@ def _fmt(v: Optional[float], spec: str = ".4g") -> str:
     return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
 
 
+def _ended(r: Dict[str, Any]) -> str:
+    """How an engine run that did not finish ended: its EngineError's cause and time."""
+    return f"{r.get('cause', 'diverged')} at {_fmt(r.get('diverged_at'), '.4g')} s"
+
+
 def closed_loop_table(runs: Sequence[Dict[str, Any]]) -> List[str]:
     lines = ["| scenario | gain set | controller | IAE plant [m s] | IAE MuJoCo [m s] | difference | max slip [m/s] "
              "| pitch min / max [deg] | time off the caster |",
@@ -202,7 +205,7 @@ def closed_loop_table(runs: Sequence[Dict[str, Any]]) -> List[str]:
     for r in runs:
         if r["status"] != "ok":
             lines.append(f"| {r['scenario']} | {r['gain_set']} | {r['controller']} | {_fmt(r['iae_plant'])} | "
-                         f"diverged at {_fmt(r.get('diverged_at'), '.4g')} s | — | — | — | — |")
+                         f"{_ended(r)} | — | — | — | — |")
             continue
         lines.append(f"| {r['scenario']} | {r['gain_set']} | {r['controller']} | {_fmt(r['iae_plant'])} | "
                      f"{_fmt(r['iae'])} | {100 * r['relative']:+.2f} % | {_fmt(r['max_slip'], '.2g')} | "
@@ -219,7 +222,7 @@ def agreement_words(runs: Sequence[Dict[str, Any]]) -> List[str]:
     bad = [r for r in runs if r["status"] != "ok" or abs(r.get("relative", 0)) > 0.02]
     for r in bad:
         why = (f"{100 * r['relative']:+.1f} %" if r["status"] == "ok" else
-               f"the engine diverged at t = {_fmt(r.get('diverged_at'), '.4g')} s")
+               f"the engine run ended: {_ended(r)}")
         extra = "" if r["status"] != "ok" else (f"; max slip {_fmt(r['max_slip'], '.2g')} m/s, "
                                                 f"max |torque| {_fmt(r['torque_max'], '.3g')} N m")
         out.append(f"- `{r['scenario']}` / `{r['gain_set']}` / `{r['controller']}`: {why}{extra}")
@@ -353,7 +356,7 @@ def _sweep_table(runs: Sequence[Dict[str, Any]], what: str) -> List[str]:
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         if r["status"] != "ok":
-            lines.append(f"| {r['setting']} | {r['controller']} | {_fmt(r['iae_plant'])} | diverged | — | no | — | — "
+            lines.append(f"| {r['setting']} | {r['controller']} | {_fmt(r['iae_plant'])} | {_ended(r)} | — | no | — | — "
                          f"| — | — |")
             continue
         conv = "yes" if r["steady_rms"] is not None and r["steady_rms"] < 0.05 else "no"

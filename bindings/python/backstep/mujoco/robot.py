@@ -15,15 +15,16 @@ engine:
 - pitch and roll (REP-103: pitch positive nose down, roll positive left side
   up): of the base body, from its orientation at rest after settling;
 - slip: the speed at which a wheel's contact point slides over the floor
-  (NaN while the wheel is off the floor); normal forces: of each wheel's
-  contacts, and of every other contact of the robot (caster, chassis).
+  (0 while the wheel is off the floor, which its normal force, 0 then, tells:
+  no column is ever NaN); normal forces: of each wheel's contacts, and of
+  every other contact of the robot (caster, chassis).
 """
 
 from __future__ import annotations
 
 import math
 import os
-from typing import Sequence, Tuple, Union
+from typing import List, Sequence, Tuple, Union
 
 import mujoco
 import numpy as np
@@ -75,6 +76,7 @@ class _Wheel:
         self.body = int(model.jnt_bodyid[joint])
         self.actuator = actuator
         self.torque_per_ctrl = 1.0
+        self.ctrl_range = self.force_range = None  # a torque applied to the joint directly: no limit
         if actuator >= 0:
             a = actuator
             aname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"#{a}"
@@ -88,8 +90,28 @@ class _Wheel:
             if self.torque_per_ctrl == 0:
                 raise ModelError(f"{source}: {side} wheel: actuator '{aname}' has gear x gain = 0")
             self.ctrl = int(model.actuator_ctrladr[a]) if hasattr(model, "actuator_ctrladr") else a
+            self.gear = float(model.actuator_gear[a, 0])
+            self.ctrl_range = tuple(model.actuator_ctrlrange[a]) if model.actuator_ctrllimited[a] else None
+            self.force_range = tuple(model.actuator_forcerange[a]) if model.actuator_forcelimited[a] else None
         self.geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] == self.body}
         self.sign = 1.0  # set from the geometry by EngineRobot
+
+    def joint_torque(self, joint_torque: float) -> float:
+        """The joint torque the engine applies for `joint_torque` asked: MuJoCo clamps the control to the
+        actuator's ctrlrange and its force to forcerange (a motor: force = gain ctrl, torque = gear force)."""
+        if self.actuator < 0:
+            return joint_torque
+        ctrl = joint_torque / self.torque_per_ctrl
+        if self.ctrl_range is not None:
+            ctrl = min(max(ctrl, self.ctrl_range[0]), self.ctrl_range[1])
+        force = ctrl * self.torque_per_ctrl / self.gear
+        if self.force_range is not None:
+            force = min(max(force, self.force_range[0]), self.force_range[1])
+        return force * self.gear
+
+    def torque_limit(self) -> float:
+        """The largest |torque| the actuator delivers in both directions [N m] (inf without limits)."""
+        return min(abs(self.joint_torque(-math.inf)), abs(self.joint_torque(math.inf)))
 
 
 class EngineRobot:
@@ -272,7 +294,6 @@ class EngineRobot:
         roll = math.asin(max(-1.0, min(1.0, float(lat[2]))))
         normal = [0.0, 0.0, 0.0]
         slip = [0.0, 0.0]
-        touching = [False, False]
         for i in range(d.ncon):
             c = d.contact[i]
             b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
@@ -286,9 +307,7 @@ class EngineRobot:
                     other = b2 if c.geom1 in wheel.geoms else b1
                     s = self._sliding_speed(wheel.body, other, c.pos, c.frame[:3])
                     slip[k] = max(slip[k], s)
-                    touching[k] = True
             normal[which] += float(self._force[0])
-        slip = [s if t else math.nan for s, t in zip(slip, touching)]
         return np.array([slip[0], slip[1], pitch, roll, *normal])
 
     def _point_velocity(self, body: int, point: np.ndarray) -> np.ndarray:
@@ -302,6 +321,37 @@ class EngineRobot:
         return float(np.linalg.norm(rel - (rel @ normal) * normal))
 
     # ---------------------------------------------------------------- driving
+    def delivered(self, torque: Sequence[float]) -> np.ndarray:
+        """The wheel torques [tau_R, tau_L] [N m] the engine applies when `torque` is asked (the
+        actuators' ctrlrange and forcerange clamp it), what the log's tau_*_applied hold."""
+        return np.array([w.sign * w.joint_torque(w.sign * float(tau)) for w, tau in zip((self.right, self.left), torque)])
+
+    def torque_limit(self) -> float:
+        """The largest wheel torque both actuators deliver both ways [N m] (inf for torques applied directly)."""
+        return min(self.right.torque_limit(), self.left.torque_limit())
+
+    def extra_supports(self) -> List[str]:
+        """The robot's contacts with the world now that the planar model does not have: any besides the
+        two wheels' that can carry a friction force (condim > 1 and friction > 0: a third wheel, a
+        skid, the chassis on the floor); a frictionless one is a caster, which the model has. One
+        description per body. Call it at rest on the floor (after reset())."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        wheels = self.right.geoms | self.left.geoms
+        found: dict = {}
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            mine, other = (c.geom1, c.geom2) if b1 in self._robot_bodies else (c.geom2, c.geom1)
+            if (b1 in self._robot_bodies) == (b2 in self._robot_bodies) or mine in wheels:
+                continue
+            if c.dim > 1 and c.friction[0] > 0:
+                body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[mine]) or f"#{m.geom_bodyid[mine]}"
+                geom = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, mine) or f"#{mine}"
+                found.setdefault(body, f"body '{body}' (geom '{geom}', condim {int(c.dim)}, friction "
+                                       f"{c.friction[0]:g}) rests on the floor with friction")
+        return list(found.values())
+
     def apply_torque(self, torque: Sequence[float]) -> None:
         """Wheel torques [tau_R, tau_L] [N m] (positive drives forward), held until the next call."""
         d = self.data
