@@ -7,6 +7,7 @@
 // exactly as the scalar core's too.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -180,6 +181,22 @@ void expect_batch_equals_scalar(const std::vector<ScenarioConfig>& runs, const s
       batched += got[i].batched ? 1 : 0;
     }
     EXPECT_GE(batched, min_batched) << controller << " / " << isa << ": runs the kernel ran";
+  }
+}
+
+TEST(Batch, EveryKernelOfTheBuildRunsOnThisCpu) {
+  // The equality tests run each kernel this CPU has. One it lacks (the AVX-512 kernel on an
+  // AVX2-only machine: no emulator in Debian runs AVX-512) is not exercised on it: said here as a
+  // skip that ctest lists, never dropped in silence. SSE2 is every x86-64's.
+  const std::vector<std::string> ran = kernels();
+  ASSERT_FALSE(ran.empty()) << "no batch kernel runs on this CPU";
+  EXPECT_EQ(ran.front(), "sse2");
+  std::string missing;
+  for (const char* isa : {"sse2", "avx2", "avx512"}) {
+    if (std::find(ran.begin(), ran.end(), isa) == ran.end()) missing += std::string(missing.empty() ? "" : ", ") + isa;
+  }
+  if (!missing.empty()) {
+    GTEST_SKIP() << "batch kernels this CPU cannot run, so not tested on it: " << missing;
   }
 }
 
