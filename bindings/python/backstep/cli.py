@@ -62,6 +62,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="complete the sweep already in DIR: compute only the runs it lacks (a fresh DIR starts)")
     g.add_argument("--restart", action="store_true", help="delete the results in DIR first")
     s.add_argument("--no-progress", action="store_true", help="no progress bar (a line every 10 %% instead)")
+    from .sweep.spec import MAX_RUNS, PLAN_BYTES_PER_RUN
+
+    s.add_argument("--max-runs", type=int, default=MAX_RUNS, metavar="N",
+                   help=f"refuse a sweep of more runs, counted before anything is built (default: %(default)s; a "
+                        f"planned run takes about {PLAN_BYTES_PER_RUN / 1000:.3g} kB of memory)")
 
     r = sub.add_parser("run", help="one scenario: log.csv, metrics.json (and figures, MCAP)",
                        description="Run one scenario file like `backstep run`, from Python: DIR/log.csv and "
@@ -144,12 +149,18 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers {args.workers}: expected at least 1")
     if args.workers is not None and args.scheduler:
         raise ValueError("--workers starts a local cluster; with --scheduler the cluster's workers run the sweep")
+    if args.max_runs < 1:
+        raise ValueError(f"--max-runs {args.max_runs}: expected at least 1")
     try:
         run_sweep(args.sweep, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                   restart=args.restart, progress=False if args.no_progress else None,
-                  echo=lambda s: print(s, flush=True))
+                  echo=lambda s: print(s, flush=True), max_runs=args.max_runs)
     except KeyboardInterrupt:
         return 130
+    except (MemoryError, RecursionError) as e:  # one line, not a traceback (reading and planning name the file)
+        what = "memory" if isinstance(e, MemoryError) else "stack"
+        print(f"backstep: error: {args.sweep}: the sweep ran out of {what} ({type(e).__name__})", file=sys.stderr)
+        return 1
     return 0
 
 

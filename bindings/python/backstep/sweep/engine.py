@@ -19,6 +19,7 @@ written so far; ``--resume`` computes only the missing batches.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import fcntl
 import logging
 import os
@@ -32,7 +33,7 @@ from typing import Any, Callable, Dict, Iterator, List, Optional, Union
 from .. import _core
 from . import kernel
 from .plan import Batch, Plan, make_plan
-from .spec import SweepSpec, load_sweep
+from .spec import MAX_RUNS, PLAN_BYTES_PER_RUN, SweepSpec, check_run_count, load_sweep
 from .store import RUNS_DIR, Manifest, batch_table, completed_batches, now, write_part
 
 __all__ = ["run_sweep", "SweepResult", "SweepError", "local_cluster"]
@@ -238,20 +239,52 @@ def _execute(client: Any, plan: Plan, todo: List[Batch], out_dir: str, progress:
     result.runs_per_second = result.runs_computed / result.seconds if result.seconds > 0 else 0.0
 
 
+def available_memory() -> Optional[float]:
+    """Bytes this process may still allocate: the smaller of the system's MemAvailable and what the
+    address-space limit leaves (Linux; None elsewhere or when unknown)."""
+    import resource
+
+    try:
+        with open("/proc/meminfo") as f:
+            info = {line.split(":")[0]: line.split()[1] for line in f}
+        available = float(info["MemAvailable"]) * 1024
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY:
+            with open("/proc/self/status") as f:
+                size = next(float(line.split()[1]) * 1024 for line in f if line.startswith("VmSize:"))
+            available = min(available, soft - size)
+        return max(available, 0.0)
+    except (OSError, KeyError, ValueError, StopIteration):
+        return None
+
+
 def run_sweep(sweep: Union[str, "os.PathLike[str]", SweepSpec], out_dir: Union[str, "os.PathLike[str]"], *,
               workers: Optional[int] = None, scheduler: Optional[str] = None, client: Any = None,
               resume: bool = False, restart: bool = False, progress: Optional[bool] = None,
               on_batch: Optional[Callable[[Batch, int], None]] = None, report: bool = True,
-              echo: Callable[[str], None] = print) -> SweepResult:
+              echo: Callable[[str], None] = print, max_runs: Optional[int] = None) -> SweepResult:
     """Run (or complete, with resume=True) a sweep into out_dir; write its report.
 
     client: an existing distributed.Client to use (not closed); else `scheduler`
     (or $DASK_SCHEDULER_ADDRESS), else a LocalCluster of `workers` processes.
     on_batch(batch, batches_written) is called after each batch's file is written.
+    max_runs: refuse a sweep of more runs (default spec.MAX_RUNS; a ConfigError before anything is built).
     """
-    spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
+    if isinstance(sweep, SweepSpec):
+        spec = sweep if max_runs is None else dataclasses.replace(sweep, max_runs=max_runs)
+    else:
+        spec = load_sweep(sweep, max_runs=MAX_RUNS if max_runs is None else max_runs)
     out_dir = os.fspath(out_dir)
-    plan = make_plan(spec)
+    check_run_count(spec, available=available_memory())  # a plan that cannot fit is refused before it is built
+    try:
+        plan = make_plan(spec)
+        failure = None
+    except (MemoryError, RecursionError) as e:  # the estimate was short: still one error
+        failure = type(e).__name__  # (leaving the except block frees the half-built plan for the message)
+    if failure:
+        spec.fail((), f"{failure} while planning its {spec.planned_runs:,} runs (estimated "
+                      f"{spec.planned_runs * PLAN_BYTES_PER_RUN / 1e9:.3g} GB): it needs a smaller sweep or more "
+                      f"memory")
     os.makedirs(out_dir, exist_ok=True)
     result = SweepResult(plan, out_dir)
     with _locked(out_dir):

@@ -21,7 +21,7 @@ import itertools
 import json
 import math
 from dataclasses import dataclass
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, Iterator, List, Optional, Sequence
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from .. import _core
 from ..simulate import load_scenario, simulate
 from . import kernel
 from .expressions import ExpressionError
-from .spec import ROBOT_FIELDS, Category, SweepSpec, evaluate
+from .spec import ROBOT_FIELDS, Category, SweepSpec, check_run_count, evaluate
 
 __all__ = ["Plan", "Batch", "BaseScenario", "make_plan", "PLAN_FORMAT"]
 
@@ -88,7 +88,9 @@ def _base(spec: SweepSpec, label: str) -> BaseScenario:
         global_env = evaluate(spec.overrides, env)
         cfg = load_scenario(s.path, global_env)
     except (_core.ConfigError, ExpressionError, ValueError) as e:
-        spec.fail(("overrides",) if spec.overrides else ("scenarios", label), f"{s.display}: {e}")
+        key = ("overrides",) + (e.path if isinstance(e, ExpressionError) else ()) if spec.overrides else \
+            ("scenarios", label)
+        spec.fail(key, f"{s.display}: {e}")
     from ..compare import scenario_settings
 
     env = _environment(cfg)
@@ -121,19 +123,19 @@ def case_seed(sweep_seed: int, case: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(sweep_seed, spawn_key=(case,))
 
 
-def _cases(spec: SweepSpec, cat: Category) -> List[Dict[str, float]]:
-    """The grid points of a category, each repeated `samples` times (random parameters drawn later)."""
+def _cases(spec: SweepSpec, cat: Category) -> Iterator[Dict[str, Any]]:
+    """The grid points of a category, each repeated `samples` times (random parameters drawn later), one at a
+    time (their number is counted and bounded before: spec.check_run_count)."""
     grid = cat.grid
-    points = list(itertools.product(*[p.args for p in grid])) if grid else [()]
-    out = []
-    for level, values in enumerate(points):
+    for level, values in enumerate(itertools.product(*[p.args for p in grid])):
         for draw in range(cat.samples):
-            out.append({"level": level, "draw": draw, "grid": dict(zip([p.name for p in grid], values))})
-    return out
+            yield {"level": level, "draw": draw, "grid": dict(zip([p.name for p in grid], values))}
 
 
 def make_plan(spec: SweepSpec, validate: bool = True) -> Plan:
-    """Every run of the sweep, its batches and its fingerprint. Raises ConfigError for a bad category."""
+    """Every run of the sweep, its batches and its fingerprint. Raises ConfigError for a bad category, and for
+    a sweep of more than spec.max_runs runs (counted before anything is built)."""
+    check_run_count(spec)
     bases = {s.label: _base(spec, s.label) for s in spec.scenarios}
     params = sorted({p.name for c in spec.categories for p in c.parameters})
     n_ctrl = len(spec.controllers)
@@ -144,7 +146,7 @@ def make_plan(spec: SweepSpec, validate: bool = True) -> Plan:
             try:
                 per_base[label] = evaluate(c.overrides, b.env)
             except ExpressionError as e:
-                spec.fail(("controllers", c.label, "overrides"), str(e))
+                spec.fail(("controllers", c.label, "overrides") + e.path, str(e))
         ctrl_overrides.append(per_base)
 
     cols: Dict[str, list] = {k: [] for k in ("case", "scenario", "category", "level", "draw", "magnitude", "seed",
@@ -174,7 +176,7 @@ def make_plan(spec: SweepSpec, validate: bool = True) -> Plan:
                 try:
                     cat_ov = evaluate(cat.overrides, env)
                 except ExpressionError as e:
-                    spec.fail(("categories", cat.name, "overrides"), f"with {_show_values(values)}: {e}")
+                    spec.fail(("categories", cat.name, "overrides") + e.path, f"with {_show_values(values)}: {e}")
                 case_values.append(values)
                 pose = cat_ov.get("initial_pose", global_ov.get("initial_pose", base.start))
                 start = _pose(pose) or base.start

@@ -10,7 +10,10 @@ A sweep file (YAML; the reference is config/sweeps/README.md) names
 - ``seed``, and optionally ``overrides`` (for every run), ``batch``, ``title``.
 
 Every problem is one :class:`backstep.ConfigError` ``FILE:LINE: KEY: what was
-expected`` and nothing is half-loaded.
+expected`` and nothing is half-loaded. The number of runs is counted from the
+grids' lengths, the samples, the scenarios and the controllers before anything
+is built: a sweep of more than ``max_runs`` runs (default :data:`MAX_RUNS`,
+``--max-runs``) is refused with its count and the memory its plan would take.
 """
 
 from __future__ import annotations
@@ -29,7 +32,13 @@ from .expressions import Expression, ExpressionError
 from .yaml_lines import KeyPath, Lines, YamlError, format_key, load_with_lines
 
 __all__ = ["SweepSpec", "Category", "Parameter", "Criterion", "ControllerSpec", "ScenarioSpec", "load_sweep",
-           "evaluate", "ROBOT_FIELDS", "base_names", "DISTRIBUTIONS"]
+           "evaluate", "ROBOT_FIELDS", "base_names", "DISTRIBUTIONS", "MAX_RUNS", "PLAN_BYTES_PER_RUN",
+           "check_run_count"]
+
+MAX_RUNS = 1_000_000  # runs a sweep may have unless --max-runs raises it
+# What a planned run holds in memory (its overrides, columns and JSON, make_plan's peak over the default study's
+# 11 988 runs, measured with tracemalloc: tools/hostile-sweeps.py --plan-bytes): the estimate a refusal prints.
+PLAN_BYTES_PER_RUN = 1_100
 
 ROBOT_FIELDS = ("chassis_mass", "chassis_inertia", "wheel_mass", "wheel_spin_inertia", "wheel_diameter_inertia",
                 "wheel_radius", "half_track", "com_offset")
@@ -131,7 +140,7 @@ class Category:
         return [p for p in self.parameters if not p.is_grid]
 
     def cases_per_scenario(self) -> int:
-        return int(np.prod([len(p.args) for p in self.grid], dtype=np.int64)) * self.samples
+        return math.prod(len(p.args) for p in self.grid) * self.samples  # Python integers: no overflow
 
     def sets_initial_pose(self) -> bool:
         return "initial_pose" in self.overrides
@@ -166,6 +175,20 @@ class SweepSpec:
     batch_runs: Optional[int]
     data: Dict[str, Any] = field(repr=False)  # the parsed file (part of the sweep's fingerprint)
     lines: Lines = field(repr=False, default_factory=dict)
+    max_runs: int = MAX_RUNS  # make_plan refuses more (check_run_count)
+
+    def scenarios_of(self, cat: Category) -> int:
+        """How many of the sweep's scenarios a category applies to."""
+        return sum(1 for s in self.scenarios if cat.scenarios is None or s.label in cat.scenarios)
+
+    def category_runs(self, cat: Category) -> int:
+        """The runs of one category: its cases in every scenario it applies to, times the controllers."""
+        return cat.cases_per_scenario() * self.scenarios_of(cat) * len(self.controllers)
+
+    @property
+    def planned_runs(self) -> int:
+        """The sweep's number of runs, counted (nothing is built)."""
+        return sum(self.category_runs(c) for c in self.categories)
 
     def where(self, key: KeyPath) -> str:
         return _where(self.path, self.lines, key)
@@ -175,6 +198,40 @@ class SweepSpec:
 
     def scenario(self, label: str) -> ScenarioSpec:
         return next(s for s in self.scenarios if s.label == label)
+
+
+def _count(n: int) -> str:
+    return f"{n:,}" if n < 10 ** 15 else f"{float(n):.3g}"
+
+
+def _n(n: int, what: str) -> str:
+    return f"{_count(n)} {what}{'' if n == 1 else 's'}"
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n / 1e3:.3g} kB"
+
+
+def check_run_count(spec: "SweepSpec", fail: Any = None, available: Optional[float] = None) -> None:
+    """Refuse a sweep of more than spec.max_runs runs, counted arithmetically, or whose plan would take more
+    than `available` bytes, naming its largest category (`fail(key, message)` raises; default spec.fail)."""
+    total = spec.planned_runs
+    cat = max(spec.categories, key=spec.category_runs)
+    need = total * PLAN_BYTES_PER_RUN
+    fail = fail or spec.fail
+    grids = " x ".join(str(len(p.args)) for p in cat.grid) + " grid points" if cat.grid else "1 grid point"
+    if total > spec.max_runs:
+        fail(("categories", cat.name),
+             f"the sweep has {_count(total)} runs, more than --max-runs {_count(spec.max_runs)}; this category has "
+             f"{_count(spec.category_runs(cat))} ({grids} x {_n(cat.samples, 'sample')} x "
+             f"{_n(spec.scenarios_of(cat), 'scenario')} x {_n(len(spec.controllers), 'controller')}). Planning them "
+             f"would take about {_bytes(need)} of memory before the first run; raise --max-runs if that is meant")
+    if available is not None and need > available:
+        fail(("categories", cat.name), f"planning the sweep's {_count(total)} runs would take about {_bytes(need)} "
+                                       f"of memory, more than the {_bytes(available)} this process has available")
 
 
 def _where(path: str, lines: Lines, key: KeyPath) -> str:
@@ -199,8 +256,8 @@ def _raise(path: str, lines: Lines, key: KeyPath, message: str) -> NoReturn:
 class _Reader:
     """Typed access to the parsed file; every failure names file, line and key."""
 
-    def __init__(self, path: str, lines: Lines):
-        self.path, self.lines = path, lines
+    def __init__(self, path: str, lines: Lines, max_runs: int = MAX_RUNS):
+        self.path, self.lines, self.max_runs = path, lines, max_runs
 
     def fail(self, key: KeyPath, message: str) -> NoReturn:
         _raise(self.path, self.lines, key, message)
@@ -286,13 +343,19 @@ def _compile(r: _Reader, value: Any, key: KeyPath, names: Sequence[str]) -> Any:
 
 
 def evaluate(template: Any, env: Mapping[str, Any]) -> Any:
-    """A compiled template's value in `env` (raises ExpressionError)."""
+    """A compiled template's value in `env` (raises ExpressionError, its ``path`` the key inside `template`)."""
     if isinstance(template, Expression):
         return template(env)
-    if isinstance(template, list):
-        return [evaluate(v, env) for v in template]
-    if isinstance(template, dict):
-        return {k: evaluate(v, env) for k, v in template.items()}
+    if isinstance(template, (list, dict)):
+        items = enumerate(template) if isinstance(template, list) else template.items()
+        out = {}
+        for k, v in items:
+            try:
+                out[k] = evaluate(v, env)
+            except ExpressionError as e:
+                e.path = (k,) + e.path
+                raise
+        return list(out.values()) if isinstance(template, list) else out
     return template
 
 
@@ -335,6 +398,9 @@ def _parameter(r: _Reader, name: Any, value: Any, key: KeyPath) -> Parameter:
         a = r.numbers(args, k, _GRIDS["linspace"], 3)
         if a[2] != int(a[2]) or a[2] < 1:
             r.fail(k + (2,), f"= {a[2]!r}: expected a count >= 1 (an integer)")
+        if a[2] > r.max_runs:  # np.linspace would build it: refused before, as the sweep's run count is
+            r.fail(k + (2,), f"= {_count(int(a[2]))}: more grid values than the {_count(r.max_runs)} runs "
+                             f"--max-runs allows")
         return Parameter(name, "grid", tuple(float(x) for x in np.linspace(a[0], a[1], int(a[2]))))
     n, what = DISTRIBUTIONS[kind]
     a = r.numbers(args, k, what, n)
@@ -458,8 +524,9 @@ def _category(r: _Reader, name: Any, value: Any, scenario_labels: Sequence[str],
                     r.lines.get(key, 0))
 
 
-def load_sweep(path: "str | os.PathLike[str]") -> SweepSpec:
-    """Read and check a sweep file. Raises backstep.ConfigError (``FILE:LINE: KEY: message``)."""
+def load_sweep(path: "str | os.PathLike[str]", max_runs: int = MAX_RUNS) -> SweepSpec:
+    """Read and check a sweep file. Raises backstep.ConfigError (``FILE:LINE: KEY: message``), also for a
+    sweep of more than `max_runs` runs (counted, not built)."""
     path = os.fspath(path)
     try:
         with open(path, encoding="utf-8") as f:
@@ -472,7 +539,7 @@ def load_sweep(path: "str | os.PathLike[str]") -> SweepSpec:
         data, lines = load_with_lines(text)
     except YamlError as e:
         _raise(path, {e.key: e.line} if e.line else {}, e.key, str(e))
-    r = _Reader(path, lines)
+    r = _Reader(path, lines, max_runs)
     top = ("title", "description", "seed", "scenarios", "controllers", "overrides", "success", "batch", "categories")
     if data is None:
         r.fail((), "empty sweep file; expected a map with seed, scenarios, controllers, categories")
@@ -498,5 +565,7 @@ def load_sweep(path: "str | os.PathLike[str]") -> SweepSpec:
     description = data.get("description", "")
     r.string(title, ("title",))
     r.string(description, ("description",))
-    return SweepSpec(os.path.abspath(path), title, description, seed, scenarios, controllers, categories,
-                     overrides, criterion, batch_seconds, batch_runs, data, lines)
+    spec = SweepSpec(os.path.abspath(path), title, description, seed, scenarios, controllers, categories,
+                     overrides, criterion, batch_seconds, batch_runs, data, lines, max_runs)
+    check_run_count(spec, r.fail)  # named as the file was given, as the errors above
+    return spec
