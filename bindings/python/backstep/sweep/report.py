@@ -91,44 +91,61 @@ def _category_findings(an: Analysis, cat: Category) -> List[str]:
 
 
 def _initial_pose_findings(an: Analysis, cat: Category) -> List[str]:
-    """Does 'zero tracking error regardless of initial position' hold?"""
+    """Does 'zero tracking error regardless of initial position' hold? The claim is about the position error,
+    so it holds for a controller whose every start converged; runs that failed another part of the sweep's
+    criterion (a fault, a wheel saturated too long) are a second finding that names that part."""
     col = an.col
     in_cat = (col["category"] == cat.name) & np.asarray([e is None for e in col["error"]], dtype=bool)
     radius = next((p.name for p in cat.parameters if "radius" in p.name or "distance" in p.name), None)
     heading = next((p.name for p in cat.parameters if "heading" in p.name), None)
-    tried = []
-    for name in (radius, heading):
-        if name:
-            tried.append(f"{name} up to {np.nanmax(np.abs(col[f'p.{name}'][in_cat])):.3g}")
-    out = []
-    holds = [c for c in an.controllers if an.cells[(c, cat.name)].runs and
-             an.cells[(c, cat.name)].successes == an.cells[(c, cat.name)].runs]
-    broken = [c for c in an.controllers if c not in holds and an.cells[(c, cat.name)].runs]
+    tried = [f"{name} up to {np.nanmax(np.abs(col[f'p.{name}'][in_cat])):.3g}" for name in (radius, heading) if name]
+    tol = cat.criterion.position_tolerance
+    ran = [c for c in an.controllers if an.cells[(c, cat.name)].runs]
+    broken = [c for c in ran if an.cells[(c, cat.name)].fail_position]
+    converged = [c for c in ran if c not in broken]
     intro = (f"The paper's \"zero tracking error regardless of initial position\", over {int(in_cat.sum())} runs "
-             f"of {cat.name} ({', '.join(tried)}): ")
+             f"of {cat.name}{' (' + ', '.join(tried) + ')' if tried else ''}: ")
     if not broken:
-        out.append(intro + "**holds** for every controller: every start converged to within the tolerance.")
-        return out
-    parts = []
-    for c in broken:
-        m = in_cat & (col["controller"] == c)
-        bad = m & ~col["success"]
-        why = []
-        for name in (heading, radius):
-            if name:
-                why.append(f"{name} {_range(col[f'p.{name}'][bad])}")
-        reasons = []
+        out = [intro + f"**holds** for every controller: every start converged to within {tol:g} m."]
+    else:
+        parts = []
+        for c in broken:
+            m = in_cat & (col["controller"] == c)
+            bad = m & ~col["pass_position"]
+            where = [f"{name} {_range(col[f'p.{name}'][bad])}" for name in (heading, radius) if name]
+            parts.append(f"{c} from {int(bad.sum())} of {int(m.sum())} starts" +
+                         (f" ({'; '.join(where)})" if where else ""))
+        out = [intro + f"**does not hold** for {', '.join(broken)} (the position error over the last 20 % of the "
+               f"run not within {tol:g} m): " + "; ".join(parts) + "." +
+               (f" It holds for {', '.join(converged)} (every start converged)." if converged else "")]
+    other = _other_criteria(an, cat, in_cat, ran)
+    if other:
+        out.append(f"The sweep's criterion asks more than tracking in {cat.name}: " + "; ".join(other) + ".")
+    return out
+
+
+def _other_criteria(an: Analysis, cat: Category, in_cat: np.ndarray, controllers: List[str]) -> List[str]:
+    """Per controller, the starts that failed the fault or the saturation part of the criterion (named), and
+    how many of them converged all the same."""
+    col, crit = an.col, cat.criterion
+    out = []
+    for c in controllers:
         cell = an.cells[(c, cat.name)]
-        if cell.fail_position:
-            reasons.append(f"{cell.fail_position} not converged")
-        if cell.fail_faults:
-            reasons.append(f"{cell.fail_faults} faulted")
+        if not (cell.fail_faults or cell.fail_saturation):
+            continue
+        m = in_cat & (col["controller"] == c)
+        failed = m & ~(col["pass_faults"] & col["pass_saturation"])
+        tracked = int((failed & col["pass_position"]).sum())
+        n, starts = int(failed.sum()), int(m.sum())
+        why = []
         if cell.fail_saturation:
-            reasons.append(f"{cell.fail_saturation} saturated too long")
-        parts.append(f"{c} fails from {int(bad.sum())} of {int(m.sum())} starts ({'; '.join(why)}; "
-                     f"{', '.join(reasons)})")
-    out.append(intro + f"**does not hold** for {', '.join(broken)}: " + "; ".join(parts) + "." +
-               (f" It holds for {', '.join(holds)}." if holds else ""))
+            why.append(f"{cell.fail_saturation} of {starts} starts failed the saturation criterion (a wheel "
+                       f"saturated in more than {crit.max_saturated_fraction:.0%} of the periods)")
+        if cell.fail_faults:
+            limit = "no faulted period" if crit.max_faults == 0 else f"at most {crit.max_faults} faulted periods"
+            why.append(f"{cell.fail_faults} of {starts} the fault criterion ({limit})")
+        which = "every one of them" if tracked == n else f"{tracked} of those {n}"
+        out.append(f"{c}: " + " and ".join(why) + f"; {which} converged to within {crit.position_tolerance:g} m")
     return out
 
 
