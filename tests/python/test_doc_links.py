@@ -11,13 +11,13 @@ from urllib.parse import unquote
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-SKIP_DIRS = {".git", ".venv", "out", "node_modules", "__pycache__"}
+SKIP_DIRS = {".git", "out", "node_modules", "__pycache__"}  # and every .venv* (make test-latest has one beside .venv)
 
 
 def _markdown_files():
     for path in sorted(REPO.rglob("*.md")):
         parts = path.relative_to(REPO).parts
-        if any(p in SKIP_DIRS or p.startswith("build") for p in parts[:-1]):
+        if any(p in SKIP_DIRS or p.startswith(("build", ".venv")) for p in parts[:-1]):
             continue
         yield path
 
@@ -109,7 +109,7 @@ _TEXT_SUFFIXES = {".md", ".hpp", ".cpp", ".h", ".py", ".pyi", ".yaml", ".yml", "
 def _text_files():
     for path in sorted(REPO.rglob("*")):
         parts = path.relative_to(REPO).parts
-        if any(p in SKIP_DIRS or p.startswith("build") for p in parts[:-1]) or not path.is_file():
+        if any(p in SKIP_DIRS or p.startswith(("build", ".venv")) for p in parts[:-1]) or not path.is_file():
             continue
         if path.suffix in _TEXT_SUFFIXES or path.name in ("Makefile", "Doxyfile", "run"):
             yield path

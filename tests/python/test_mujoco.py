@@ -173,12 +173,47 @@ def test_a_slippery_floor_holds_with_the_wheel_torque_below_its_traction():
     assert e[-100:].max() < 0.05 < e[:50].max() and r.faults == 0
 
 
-def test_sensors_and_motor_dynamics_are_refused_not_ignored():
+def _same_as_plant(path, over, rel=0.02):
+    """The engine run of `over` (finite log), its position IAE within `rel` of the plant's."""
+    r = _finite(bm.simulate(path, "fixed", over))
+    iae, iae_p = r.metrics["position_iae_m_s"], backstep.simulate(path, "fixed", over).metrics["position_iae_m_s"]
+    assert abs(iae / iae_p - 1) < rel, (over, iae, iae_p)
+    return r
+
+
+def test_the_engine_loop_runs_the_scenarios_sensors():
+    # sensors.* on the engine's state: a delay of 3 periods hands the controller row k - 3's true state,
+    # exactly; odometry dead-reckons the engine's pose from its wheel joints' angles (the encoders).
     path = SCENARIOS / "circular.yaml"
-    with pytest.raises(ValueError, match=r"sensors\.\*: backstep\.mujoco gives the controller the engine's true"):
-        bm.simulate(path, "fixed", {"duration": 0.1, "sensors.delay": 0.01})
-    with pytest.raises(ValueError, match=r"plant\.actuator\.\*"):
-        bm.simulate(path, "fixed", {"duration": 0.1, "plant.actuator.time_constant": 0.01})
+    late = _finite(bm.simulate(path, "fixed", {"duration": 3.0, "sensors.delay": 0.03}))
+    for c, m in (("x", "x_m"), ("y", "y_m"), ("theta", "theta_m"), ("v", "v_m"), ("omega", "omega_m")):
+        assert np.array_equal(late.log[m][3:], late.log[c][:-3]), c
+    odo = _same_as_plant(path, {"duration": 6.0, "sensors.feedback": "odometry"})
+    drift = np.hypot(odo.log["x_m"] - odo.log["x"], odo.log["y_m"] - odo.log["y"])
+    assert 1e-5 < drift.max() < 5e-3  # the engine's rolling wheels: a few mm, and not the truth itself
+    noisy = _same_as_plant(path, {"duration": 6.0, "sensors.pose_noise": [0.002, 0.002, 0.002], "sensors.seed": 3})
+    assert 0 < np.std(noisy.log["x_m"] - noisy.log["x"]) < 0.004
+    _same_as_plant(path, {"duration": 6.0, "sensors.delay": 0.01})
+
+
+def test_the_engine_loop_runs_the_scenarios_motor_model():
+    # plant.actuator.* between the command and the engine: the logged applied torque is the lag of the
+    # commanded one, exactly as the plant's first-order lag over a held period.
+    path = SCENARIOS / "circular.yaml"
+    T = 0.01
+    for Ta in (0.01, 0.02):
+        r = _same_as_plant(path, {"duration": 6.0, "plant.actuator.time_constant": Ta})
+        for side in ("r", "l"):
+            asked, applied = r.log[f"tau_{side}"], r.log[f"tau_{side}_applied"]
+            assert applied[0] == 0.0  # the motors start at rest
+            expected = asked[:-1] + (applied[:-1] - asked[:-1]) * math.exp(-T / Ta)
+            assert np.allclose(applied[1:], expected, rtol=1e-9, atol=1e-12), side
+            assert np.max(np.abs(applied - asked)) > 0.5  # a lag the controller feels
+    # The torque-speed limit at the engine's wheel speeds: never above the stall torque.
+    s = _finite(bm.simulate(path, "fixed", {"duration": 3.0, "plant.actuator.stall_torque": 3.0,
+                                            "plant.actuator.no_load_speed": 20.0}))
+    applied = np.concatenate([s.log["tau_r_applied"], s.log["tau_l_applied"]])
+    assert np.abs(applied).max() <= 3.0 + 1e-12 < np.abs(np.concatenate([s.log["tau_r"], s.log["tau_l"]])).max()
 
 
 def test_wheel_inertia_that_no_rigid_body_has_is_an_error():

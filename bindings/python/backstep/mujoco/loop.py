@@ -1,12 +1,14 @@
 """The closed loop against MuJoCo, and the open-loop check against the plant.
 
 The loop is the core's (include/backstep/simulation.hpp) with the engine in
-the plant's place: at t_k = k T the controller steps on the state the engine
-measures, its torques are held over [t_k, t_k + T) while the engine takes
-T / timestep steps (with the scenario's torque disturbance added at each
-engine step, as the plant adds it at each RK4 stage), and row k of the log
-holds that state and those commands. A faulted step's zero torque is applied
-and counted. The log is handed to the core (RecordedRun), so metrics,
+the plant's place: at t_k = k T the controller steps on what the scenario's
+sensors (`sensors.*`, the core's SensorModel) make of the engine's state and
+of its wheel joints' angles (the encoders), its torques are held over
+[t_k, t_k + T) while the engine takes T / timestep steps (through the
+scenario's motor model `plant.actuator.*` at each engine step, and with the
+torque disturbance added at each, as the plant adds it at each RK4 stage),
+and row k of the log holds that state and those commands. A faulted step's
+zero torque is applied and counted. The log is handed to the core (RecordedRun), so metrics,
 metrics.json and log.csv come from the same code as backstep.simulate's.
 """
 
@@ -140,7 +142,6 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
         raise ModelError("; ".join(found) + " (on_mismatch='warn', or --on-mismatch warn, runs it anyway)")
     trajectory = _core.make_trajectory(cfg.trajectory)
     ctrl = _core.make_controller(cfg, controller or "")
-    _check_supported(cfg)
     planner = _planner(cfg, ctrl, trajectory)
     disturbance = cfg.plant.disturbance
     disturbed = bool(disturbance.active()) if hasattr(disturbance, "active") else True
@@ -148,10 +149,18 @@ def run_loop(cfg: _core.ScenarioConfig, robot: EngineRobot, controller: Optional
     log = np.empty((periods, _core.log_columns))
     extra = np.empty((periods, len(EXTRA_COLUMNS)))
     state = robot.state()
-    ctrl.reset(state)
+    sensors = None if cfg.sensors.ideal() else _core.SensorModel(cfg.sensors, T)
+    if sensors is not None:  # as Simulation::reset: the controller starts from what it would see
+        sensors.reset(state)
+        first = np.asarray(sensors.measure(0, state, np.zeros(2)))
+        sensors.reset(state)
+        ctrl.reset(first if np.all(np.isfinite(first)) else state)
+    else:
+        ctrl.reset(state)
+    motors = _Motors(cfg.plant.actuator, robot) if cfg.plant.actuator.active() else None
     with _engine_warnings() as messages:
         faults = _loop(robot, ctrl, trajectory, disturbance if disturbed else None, periods, T, n, log, extra,
-                       messages, planner, _EngineGuard(robot, T))
+                       messages, planner, _EngineGuard(robot, T), sensors, motors)
     run = _core.RecordedRun(cfg, ctrl.name, log, faults, list(EXTRA_COLUMNS), list(EXTRA_UNITS), extra,
                             engine=engine_name())
     result = SimulationResult(run)
@@ -195,26 +204,44 @@ def _planner(cfg: _core.ScenarioConfig, ctrl, trajectory) -> Optional[_Planner]:
     return _Planner(cfg, ctrl, trajectory) if ctrl.name in _core.external_command_types() else None
 
 
-def _check_supported(cfg: _core.ScenarioConfig) -> None:
-    """The engine loop has the true state as its measurement and applies the torque asked for:
-    a scenario with sensors or motor dynamics is refused rather than run without them."""
-    sensors = getattr(cfg, "sensors", None)
-    if sensors is not None and not sensors.ideal():
-        raise ValueError(f"{cfg.name}: sensors.*: backstep.mujoco gives the controller the engine's true state; "
-                         f"leave the sensors section at its defaults")
-    actuator = getattr(cfg.plant, "actuator", None)
-    if actuator is not None and actuator.active():
-        raise ValueError(f"{cfg.name}: plant.actuator.*: backstep.mujoco applies the commanded torque (its motors "
-                         f"have no lag or torque-speed limit); leave plant.actuator at its defaults")
+class _Motors:
+    """plant.actuator between the command and the engine's actuators, as the plant's motors
+    (plant.hpp): the first-order lag T_a dtau_a/dt + tau_a = tau_c solved exactly over each engine
+    step (the step applies its mean), then the DC torque-speed limit at the engine's wheel speeds."""
+
+    def __init__(self, params, robot: EngineRobot) -> None:
+        self.params, self.robot = params, robot
+        self.lag = np.zeros(2)  # tau_a [N m], from rest
+
+    def _limited(self, torque: np.ndarray) -> np.ndarray:
+        speeds = self.robot.wheel_speeds()
+        return np.array([self.params.limit(float(torque[i]), float(speeds[i])) for i in (0, 1)])
+
+    def applied(self) -> np.ndarray:
+        """The torque the motors apply now (the lag's, limited at the wheels' speed)."""
+        return self._limited(self.lag)
+
+    def advance(self, command: np.ndarray, h: float) -> np.ndarray:
+        """The torque to apply over the next engine step of h [s] with `command` held; the lag moves on."""
+        Ta = self.params.time_constant
+        if Ta > 0:
+            decay = math.exp(-h / Ta)
+            mean = command + (self.lag - command) * (Ta / h) * (1.0 - decay)
+            self.lag = command + (self.lag - command) * decay
+        else:
+            mean = self.lag = np.array(command, dtype=float)
+        return self._limited(mean)
 
 
 def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: float, n: int, log: np.ndarray,
-          extra: np.ndarray, messages: Sequence[str], planner: Optional[_Planner], guard: "_EngineGuard") -> int:
+          extra: np.ndarray, messages: Sequence[str], planner: Optional[_Planner], guard: "_EngineGuard",
+          sensors=None, motors: Optional[_Motors] = None) -> int:
     """Fill log and extra; the number of faulted steps. An EngineError carries the rows before it."""
     h = robot.timestep
     zero = np.zeros(2)
     faults = 0
     state = robot.state()
+    angles, change = robot.wheel_angles(), np.zeros(2)
     for k in range(periods):
         t = k * T
         try:
@@ -223,19 +250,22 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
             e.rows = dict(zip([*_core.log_column_names, *EXTRA_COLUMNS], np.hstack([log[:k], extra[:k]]).T))
             raise
         ref = trajectory.sample(t)
-        if planner is not None and np.all(np.isfinite(state)):
-            planner.set_command(t, ref, state)
-        out = ctrl.step(ref, state, T)
+        measured = state if sensors is None else np.asarray(sensors.measure(k, state, change))
+        if planner is not None and np.all(np.isfinite(measured)):
+            planner.set_command(t, ref, measured)
+        out = ctrl.step(ref, measured, T)
         torque = out.torque
         if _core.is_fault(out.status):
             torque = zero
             faults += 1
-        log[k] = _row(t, state, ref, out, torque, robot.delivered(torque))
+        applied = robot.delivered(torque if motors is None else motors.applied())
+        log[k] = _row(t, state, measured, ref, out, torque, applied)
         extra[k] = guard.extras
-        if disturbance is not None:
-            held = torque + (disturbance.noise_at(k) if hasattr(disturbance, "noise_at") else 0.0)
+        if disturbance is not None or motors is not None:
+            noise = disturbance.noise_at(k) if disturbance is not None and hasattr(disturbance, "noise_at") else 0.0
             for i in range(n):
-                robot.apply_torque(held + disturbance.at(t + i * h))
+                held = (torque if motors is None else motors.advance(torque, h)) + noise
+                robot.apply_torque(held + disturbance.at(t + i * h) if disturbance is not None else held)
                 robot.step()
         else:
             robot.apply_torque(torque)
@@ -246,19 +276,21 @@ def _loop(robot: EngineRobot, ctrl, trajectory, disturbance, periods: int, T: fl
             e.rows = dict(zip([*_core.log_column_names, *EXTRA_COLUMNS], np.hstack([log[:k + 1], extra[:k + 1]]).T))
             raise
         state = robot.state()
+        now = robot.wheel_angles()  # the encoders' count over the period, for the sensors
+        change, angles = now - angles, now
     return faults
 
 
-def _row(t: float, state: np.ndarray, ref, out, torque: np.ndarray, applied: np.ndarray) -> list:
-    """One LogRow, by column name (the core's order, whatever it is); `applied`: what the engine's
-    actuators deliver of `torque` (EngineRobot.delivered)."""
+def _row(t: float, state: np.ndarray, measured: np.ndarray, ref, out, torque: np.ndarray, applied: np.ndarray) -> list:
+    """One LogRow, by column name (the core's order, whatever it is): `measured` what the controller
+    saw, `applied` what the motors and the engine's actuators deliver of `torque`."""
     e, c, g, ev = out.error, out.command, out.gains, out.velocity_error
     value = {"t": t, "x": state[0], "y": state[1], "theta": state[2], "x_r": ref.pose[0], "y_r": ref.pose[1],
              "theta_r": ref.pose[2], "v_r": ref.v, "omega_r": ref.omega, "e_x": e[0], "e_y": e[1], "e_theta": e[2],
              "v": state[3], "omega": state[4], "v_c": c[0], "omega_c": c[1], "tau_r": torque[0], "tau_l": torque[1],
              "k_x": g[0], "k_y": g[1], "k_theta": g[2], "e_v": ev[0], "e_omega": ev[1], "status": int(out.status),
-             # The controller sees the engine's true state.
-             "x_m": state[0], "y_m": state[1], "theta_m": state[2], "v_m": state[3], "omega_m": state[4],
+             "x_m": measured[0], "y_m": measured[1], "theta_m": measured[2], "v_m": measured[3],
+             "omega_m": measured[4],
              "tau_r_applied": applied[0], "tau_l_applied": applied[1]}
     try:
         return [value[name] for name in _core.log_column_names]

@@ -285,6 +285,15 @@ class EngineRobot:
         fwd, _ = self._axes()
         return np.array([x, y, theta, float(v_a @ fwd), float(w[2])])
 
+    def wheel_angles(self) -> np.ndarray:
+        """[phi_R, phi_L] [rad], each positive rolling forward: what a wheel's encoder counts."""
+        q = self.data.qpos
+        return np.array([w.sign * q[self.model.jnt_qposadr[w.joint]] for w in (self.right, self.left)])
+
+    def wheel_speeds(self) -> np.ndarray:
+        """[phi_dot_R, phi_dot_L] [rad/s], each positive rolling forward."""
+        return np.array([w.sign * self.data.qvel[w.dof] for w in (self.right, self.left)])
+
     def extras(self) -> np.ndarray:
         """The EXTRA_COLUMNS now (after state(), which brings the data up to date)."""
         m, d = self.model, self.data
