@@ -62,14 +62,21 @@ class Case:
     category: str  # the categories: block
     extra: str = ""  # top-level lines before categories:
     args: Sequence[str] = ()
-    line_of: str = ""  # the error's line: the first line of the file containing this text
+    line_of: str = ""  # the error's line: the first line of the file containing this text ("": none)
     message: str = ""  # what the error says after "FILE:LINE: " (a prefix of it)
+    path: str = ""  # run this file instead of writing one (/dev/zero)
 
     def text(self, scenarios: Path = SCENARIOS) -> str:
         return BASE.format(scenarios=scenarios, extra=self.extra, category=self.category)
 
     def line(self, text: str) -> int:
+        if not self.line_of:
+            return 0
         return next(i for i, s in enumerate(text.splitlines(), 1) if self.line_of in s)
+
+    def where(self, path: Path, line: int) -> str:
+        """How the error line starts: ``FILE:LINE: `` (``FILE: `` when it names no line)."""
+        return f"{path}:{line}: " if line else f"{path}: "
 
 
 _GRID = ("  huge:\n    parameters:\n" + "".join(f"      {p}: {{linspace: [0.5, 2.0, 1000]}}\n" for p in "abc") +
@@ -108,6 +115,8 @@ CASES: List[Case] = [
     Case("`round(s, -10 ** 8)` (10^(10^8) inside round)", _mass("round(s, -10 ** 8)"), line_of="plant.mass_scale",
          message="categories.mass.overrides.plant.mass_scale: with s = 1: 'round(s, -10 ** 8)': round's digits "
                  "must be an integer within ±400"),
+    Case("`/dev/zero` as the sweep file (endless)", "", path="/dev/zero",
+         message="more than 16,777,216 characters: not a sweep file"),
     Case("5 000 nested minus signs", _mass("-" * 5000 + "s"), line_of="plant.mass_scale",
          message="categories.mass.overrides.plant.mass_scale: '-----"),
 ]
@@ -126,10 +135,11 @@ def _limit(address_space: int) -> None:
         resource.setrlimit(resource.RLIMIT_AS, (address_space, address_space))
 
 
-def run(path: Path, args: Sequence[str] = (), timeout: float = TIMEOUT_S,
-        address_space: int = ADDRESS_SPACE) -> Result:
-    """`python -m backstep sweep PATH --out DIR ARGS` in a child with a timeout and an address-space limit."""
-    out = path.parent / "out"
+def run(path: Path, args: Sequence[str] = (), timeout: float = TIMEOUT_S, address_space: int = ADDRESS_SPACE,
+        out: Optional[Path] = None) -> Result:
+    """`python -m backstep sweep PATH --out DIR ARGS` in a child with a timeout and an address-space limit
+    (DIR: `out`, else PATH's directory's out/)."""
+    out = out or path.parent / "out"
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}  # no per-thread buffers
     with tempfile.TemporaryFile() as err:
         t0 = time.perf_counter()
@@ -155,6 +165,8 @@ def run(path: Path, args: Sequence[str] = (), timeout: float = TIMEOUT_S,
 
 def run_case(case: Case, directory: Path, **kwargs) -> "tuple[Path, int, Result]":
     """Write the case's sweep file into `directory` and run it: (its path, the line its error names, result)."""
+    if case.path:
+        return Path(case.path), 0, run(Path(case.path), case.args, out=directory / "out", **kwargs)
     path = directory / "sweep.yaml"
     text = case.text()
     path.write_text(text)
@@ -162,12 +174,13 @@ def run_case(case: Case, directory: Path, **kwargs) -> "tuple[Path, int, Result]
 
 
 def table() -> str:
-    rows = ["| input | message (after `backstep: error: FILE:LINE: `) | exit code | time | peak memory |",
+    rows = ["| input | message (after `backstep: error: FILE:LINE: `, `FILE: ` without a line) | exit code | time | "
+            "peak memory |",
             "|---|---|---|---|---|"]
     for case in CASES:
         with tempfile.TemporaryDirectory() as d:
             path, line, r = run_case(case, Path(d))
-        msg = r.stderr.strip().replace(f"backstep: error: {path}:{line}: ", "").replace(f"{path}", "FILE")
+        msg = r.stderr.strip().replace(f"backstep: error: {case.where(path, line)}", "").replace(f"{path}", "FILE")
         if len(msg) > 160:
             msg = msg[:157] + "..."
         code = "killed" if r.code is None else str(r.code)

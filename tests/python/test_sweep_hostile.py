@@ -36,7 +36,7 @@ def test_a_hostile_sweep_file_is_one_error_line_and_exit_2_in_seconds(tmp_path, 
     assert r.code == 2, r.stderr[-2000:]
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr[-2000:]
-    assert lines[0].startswith(f"backstep: error: {path}:{line}: {case.message}"), lines[0]
+    assert lines[0].startswith(f"backstep: error: {case.where(path, line)}{case.message}"), lines[0]
     assert not (tmp_path / "out").exists()  # refused before anything is written
 
 

@@ -36,6 +36,7 @@ __all__ = ["SweepSpec", "Category", "Parameter", "Criterion", "ControllerSpec", 
            "check_run_count"]
 
 MAX_RUNS = 1_000_000  # runs a sweep may have unless --max-runs raises it
+MAX_FILE_CHARS = 16 << 20  # a sweep file's length (the YAML loader's cap of 100 000 values comes after)
 # What a planned run holds in memory (its overrides, columns and JSON, make_plan's peak over the default study's
 # 11 988 runs, measured with tracemalloc: tools/hostile-sweeps.py --plan-bytes): the estimate a refusal prints.
 PLAN_BYTES_PER_RUN = 1_100
@@ -530,11 +531,14 @@ def load_sweep(path: "str | os.PathLike[str]", max_runs: int = MAX_RUNS) -> Swee
     path = os.fspath(path)
     try:
         with open(path, encoding="utf-8") as f:
-            text = f.read()
+            text = f.read(MAX_FILE_CHARS + 1)  # /dev/zero, or a file that is not a sweep file, is not read whole
     except OSError as e:
         _raise(path, {}, (), f"cannot read the sweep file: {e.strerror}")
     except UnicodeDecodeError:
         _raise(path, {}, (), "not a text file (UTF-8)")
+    if len(text) > MAX_FILE_CHARS:
+        _raise(path, {}, (), f"more than {MAX_FILE_CHARS:,} characters: not a sweep file (a sweep file is a few "
+                             f"kilobytes)")
     try:
         data, lines = load_with_lines(text)
     except YamlError as e:
