@@ -7,6 +7,7 @@
     python -m backstep run config/scenarios/circular.yaml --mcap out/circular.mcap   # for Foxglove
     python -m backstep imperfections --out out/imperfections
     python -m backstep generalisation --out out/generalisation
+    python -m backstep tune config/scenarios/circular.yaml --space config/tune/fixed.yaml --trials 200 --out out/tune
     python -m backstep controllers
 
 Exit codes: 0 ok, 1 runtime failure, 2 usage or configuration error (as the C++ CLI).
@@ -97,6 +98,14 @@ def _parser() -> argparse.ArgumentParser:
     ge.add_argument("--out", required=True, metavar="DIR")
     ge.add_argument("--config-dir", default="config", metavar="DIR",
                     help="where benchmark/ and scenarios/ are (default: config)")
+
+    tu = sub.add_parser("tune", help="tune a controller's parameters offline: Optuna on perturbed runs, on Dask",
+                        description="Optuna (TPE or CMA-ES) over the parameters SPACE.yaml names, each trial scored "
+                                    "on the sweep's perturbed runs; the study in DIR (resumable), DIR/best.yaml, "
+                                    "DIR/report.md, DIR/figures/. The format: docs/guide/tuning.md.")
+    from .tune.cli import add_arguments as _tune_arguments
+
+    _tune_arguments(tu)
 
     sub.add_parser("controllers", help="list the controller names")
     return p
@@ -216,6 +225,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             return generalisation(args.out, args.config_dir)
         if args.command == "sweep":
             return _sweep(args)
+        if args.command == "tune":
+            from .tune.cli import run as tune
+
+            return tune(args)
         if args.command == "controllers":
             print("\n".join(_core.controller_types()))
             return 0
