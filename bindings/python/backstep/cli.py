@@ -7,6 +7,8 @@
     python -m backstep run config/scenarios/circular.yaml --mcap out/circular.mcap   # for Foxglove
     python -m backstep imperfections --out out/imperfections
     python -m backstep generalisation --out out/generalisation
+    python -m backstep bag export out/circ --out out/circ.bag [--storage mcap]   # a ROS 2 bag (rosbags)
+    python -m backstep bag import out/circ.bag --out out/circ_back
     python -m backstep tune config/scenarios/circular.yaml --space config/tune/fixed.yaml --trials 200 --out out/tune
     python -m backstep controllers
 
@@ -98,6 +100,23 @@ def _parser() -> argparse.ArgumentParser:
     ge.add_argument("--out", required=True, metavar="DIR")
     ge.add_argument("--config-dir", default="config", metavar="DIR",
                     help="where benchmark/ and scenarios/ are (default: config)")
+
+    b = sub.add_parser("bag", help="a run as a ROS 2 bag and back (needs the [bags] extra: rosbags)",
+                       description="export: a run directory (log.csv, metrics.json) as a rosbag2 (/odom, /cmd_vel, "
+                                   "/joint_states, /tf, /plan, /reference/twist); import: such a bag as a run "
+                                   "directory. The topics: docs/guide/robots.md.")
+    bsub = b.add_subparsers(dest="bag_command", metavar="export|import", required=True)
+    be = bsub.add_parser("export", help="a run directory as a bag")
+    be.add_argument("run", metavar="RUN_DIR")
+    be.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3")
+    bi = bsub.add_parser("import", help="a bag as a run directory (log.csv, metrics.json)")
+    bi.add_argument("bag", metavar="BAG")
+    for q in (be, bi):
+        q.add_argument("--out", required=True, metavar="BAG" if q is be else "DIR")
+        q.add_argument("--scenario", default=None, metavar="SCENARIO.yaml",
+                       help="the run's scenario (export: wheel radius and track; import: period, gains)")
+        q.add_argument("--topic", action="append", default=[], metavar="KEY=NAME",
+                       help="another name for a topic (repeatable), e.g. odom=/robot/odom")
 
     tu = sub.add_parser("tune", help="tune a controller's parameters offline: Optuna on perturbed runs, on Dask",
                         description="Optuna (TPE or CMA-ES) over the parameters SPACE.yaml names, each trial scored "
@@ -225,6 +244,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             return generalisation(args.out, args.config_dir)
         if args.command == "sweep":
             return _sweep(args)
+        if args.command == "bag":
+            from .bag import main as bag
+
+            return bag(args)
         if args.command == "tune":
             from .tune.cli import run as tune
 
