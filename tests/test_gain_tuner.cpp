@@ -26,14 +26,22 @@ struct OneStep {
   }
 };
 
-TEST(GainGradient, MatchesFiniteDifferencesOfTheCostThroughTheOneStepModel) {
-  test::Rng rng(30);
-  double worst_exact_G = 0, worst_kinematic_G = 0;
+// The worst relative error, over 500 random one-step problems with v_r drawn
+// from [vr_lo, vr_hi], of the library's gradient against central
+// differences of J: with G by differences of the arc step and with the
+// analytic arc G (adaptive-exact's).
+struct GradientErrors {
+  double exact_G = 0, kinematic_G = 0;
+};
+
+GradientErrors gradient_errors_against_finite_differences(unsigned seed, double vr_lo, double vr_hi) {
+  test::Rng rng(seed);
+  GradientErrors worst;
   for (int i = 0; i < 500; ++i) {
     OneStep m;
     m.q << rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3);
     m.q_r_next = m.q + Vec3<double>(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-1, 1));
-    m.v_r = rng.uniform(0.1, 1.0);
+    m.v_r = rng.uniform(vr_lo, vr_hi);
     m.omega_r = rng.uniform(-1, 1);
     m.T = 0.01;
     m.gamma << 1, 50, 1;
@@ -62,18 +70,35 @@ TEST(GainGradient, MatchesFiniteDifferencesOfTheCostThroughTheOneStepModel) {
     }
     const Vec3<double> g_exact = cost_gradient(e1, G, dvc, m.gamma, GradientForm::full);
     const double scale = 1e-12 + fd.norm();
-    worst_exact_G = std::max(worst_exact_G, (g_exact - fd).norm() / scale);
+    worst.exact_G = std::max(worst.exact_G, (g_exact - fd).norm() / scale);
     // The library's G for adaptive-exact: the analytic arc Jacobian, rotated
     // into the frame of the heading after the step.
     const double dtheta = wrap_angle(q1[2] - m.q[2]);
     const Vec3<double> g_kin =
         cost_gradient(e1, rotate_sensitivity(arc_sensitivity(vc, m.T), dtheta), dvc, m.gamma, GradientForm::full);
-    worst_kinematic_G = std::max(worst_kinematic_G, (g_kin - fd).norm() / scale);
+    worst.kinematic_G = std::max(worst.kinematic_G, (g_kin - fd).norm() / scale);
   }
+  return worst;
+}
+
+TEST(GainGradient, MatchesFiniteDifferencesOfTheCostThroughTheOneStepModel) {
+  const GradientErrors worst = gradient_errors_against_finite_differences(30, 0.1, 1.0);
   std::printf("gain gradient vs finite differences: G by differences %.2e, analytic arc G %.2e (relative)\n",
-              worst_exact_G, worst_kinematic_G);
-  EXPECT_LT(worst_exact_G, 1e-4);
-  EXPECT_LT(worst_kinematic_G, 1e-4);
+              worst.exact_G, worst.kinematic_G);
+  EXPECT_LT(worst.exact_G, 1e-4);
+  EXPECT_LT(worst.kinematic_G, 1e-4);
+}
+
+// Reversing (v_r < 0): the law's heading term is |v_r| K_θ sin e_θ (the
+// reverse form), so ∂ω_c/∂K_θ = |v_r| sin e_θ, not v_r sin e_θ; the
+// gradient matches finite differences of the cost for both signs.
+TEST(GainGradient, MatchesFiniteDifferencesWhenReversing) {
+  const GradientErrors worst = gradient_errors_against_finite_differences(33, -1.0, -0.1);
+  EXPECT_LT(worst.exact_G, 1e-4);
+  EXPECT_LT(worst.kinematic_G, 1e-4);
+  const Vec3<double> e(0.1, -0.2, 0.4);
+  EXPECT_EQ(command_gain_sensitivity(e, -0.7)(1, 2), command_gain_sensitivity(e, 0.7)(1, 2));
+  EXPECT_EQ(command_gain_sensitivity(e, -0.7)(1, 1), -command_gain_sensitivity(e, 0.7)(1, 1));
 }
 
 TEST(GainGradient, ArcSensitivityIsTheJacobianOfTheArcStep) {

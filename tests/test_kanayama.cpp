@@ -85,6 +85,43 @@ TYPED_TEST(Kanayama, LimitsClipSpeedAndAcceleration) {
   EXPECT_GT(out.unlimited[1], S(2));
 }
 
+// set_acceleration_range (the traction and tipping limits' v̇_c range):
+// from the next step on, v̇_c stays within [lo, hi] as well as within
+// ±accel_max, every period, speeding up and braking; ω_c is not touched.
+TYPED_TEST(Kanayama, AccelerationRangeBoundsTheCommandRateEveryPeriod) {
+  using S = TypeParam;
+  VelocityLimits<S> lim;  // accel_max 5 m/s², v_max 1.5 m/s
+  KanayamaController<S> c(lim);
+  const S lo = S(-1.5), hi = S(0.8), dt = S(0.01);
+  c.set_acceleration_range(lo, hi);
+  ReferenceSample<S> ref;
+  ref.v = S(1);
+  KanayamaOutput<S> out;
+  const double tol = 1e-6 * double(lim.v_max) / double(dt);  // the rate of a round-off in v_c
+  for (const S target : {S(20), S(-20)}) {  // far ahead: full speed; far behind: brake and reverse
+    ref.pose << target, S(0), S(0);
+    bool at_hi = false, at_lo = false;
+    for (int k = 0; k < 400; ++k) {
+      const S before = c.last_command()[0];
+      const Status st = c.step(ref, Vec3<S>::Zero(), KanayamaGains<S>{}, dt, out);
+      const double rate = double(out.command[0] - before) / double(dt);
+      EXPECT_NEAR(rate, double(out.command_rate[0]), tol) << k;
+      EXPECT_LE(rate, double(hi) + tol) << k;
+      EXPECT_GE(rate, double(lo) - tol) << k;
+      const bool at_range = std::abs(rate - double(hi)) < tol || std::abs(rate - double(lo)) < tol;
+      if (at_range) EXPECT_TRUE(has(st, Status::traction_limited)) << k;
+      at_hi = at_hi || std::abs(rate - double(hi)) < tol;
+      at_lo = at_lo || std::abs(rate - double(lo)) < tol;
+    }
+    EXPECT_TRUE(target > 0 ? at_hi : at_lo);  // the range, not accel_max, limited
+    EXPECT_NEAR(double(out.command[0]), target > 0 ? double(lim.v_max) : -double(lim.v_max), 1e-4);
+  }
+  // ω_c's own limit (alpha_max) is all that bounds the turn rate's change.
+  ref.pose << S(0), S(5), S(0);
+  c.step(ref, Vec3<S>::Zero(), KanayamaGains<S>{}, dt, out);
+  EXPECT_GT(std::abs(double(out.command_rate[1])), 0.5 * double(lim.alpha_max));
+}
+
 TYPED_TEST(Kanayama, FaultsKeepTheLastCommand) {
   using S = TypeParam;
   KanayamaController<S> c;

@@ -33,6 +33,23 @@ TEST(CommandHistory, PredictsAlongTheArcsOfTheLastHorizon) {
   EXPECT_EQ(h.size(), 8);
 }
 
+// An open-loop controller: outputs the torque it is given and records the
+// (predicted) state it was handed.
+template <class S>
+class Recorder final : public Controller<S> {
+ public:
+  Status step(const ReferenceSample<S>&, const PlantState<S>& m, S, ControlOutput<S>& out) noexcept override {
+    seen = m;
+    out.torque = torque;
+    out.command = Vec2<S>(m[3], m[4]);
+    return Status::ok;
+  }
+  void reset(const PlantState<S>&) noexcept override {}
+  const char* name() const noexcept override { return "recorder"; }
+  PlantState<S> seen = PlantState<S>::Zero();
+  Vec2<S> torque = Vec2<S>::Zero();
+};
+
 TEST(LatencyCompensation, ModelPredictorIsExactOnTheNominalRobot) {
   // A plant equal to the nominal model, a delayed measurement and the
   // torques since: the prediction is the plant's state now (to RK4's error
@@ -44,21 +61,8 @@ TEST(LatencyCompensation, ModelPredictorIsExactOnTheNominalRobot) {
   LatencyCompensation<double> lc;
   lc.delay = 0.05;
   lc.robot = robot;
-  class Recorder final : public Controller<double> {
-   public:
-    Status step(const ReferenceSample<double>&, const PlantState<double>& m, double, ControlOutput<double>& out) noexcept override {
-      seen = m;
-      out.torque = torque;
-      out.command = Vec2<double>(m[3], m[4]);
-      return Status::ok;
-    }
-    void reset(const PlantState<double>&) noexcept override {}
-    const char* name() const noexcept override { return "recorder"; }
-    PlantState<double> seen = PlantState<double>::Zero();
-    Vec2<double> torque = Vec2<double>::Zero();
-  };
-  auto inner = std::make_unique<Recorder>();
-  Recorder* rec = inner.get();
+  auto inner = std::make_unique<Recorder<double>>();
+  Recorder<double>* rec = inner.get();
   LatencyCompensatedController<double> c(std::move(inner), lc);
   PlantState<double> x;
   x << 0, 0, 0.2, 0.3, 0.1;
@@ -77,6 +81,64 @@ TEST(LatencyCompensation, ModelPredictorIsExactOnTheNominalRobot) {
       EXPECT_LE((rec->seen - x).template head<3>().cwiseAbs().maxCoeff(), 3e-6) << k;
     }
     ASSERT_EQ(plant.step(x, rec->torque, k * 0.01, 0.01, 10), Status::ok);
+  }
+}
+
+template <class Scalar>
+class LatencyCorrection : public ::testing::Test {};
+TYPED_TEST_SUITE(LatencyCorrection, test::Scalars);
+
+// The `model` predictor on a robot the model does not know (circular_mismatch's:
+// 30 % heavier, viscous wheel friction, a torque bias): the model alone
+// predicts the velocity over the delay with a persistent error; its
+// correction (the filtered error of its own past predictions against the
+// measurements that arrive) removes that bias. Over the last 3 s of 4 s of
+// a slowly varying torque (τ = 0.1 s, the filter has long settled), the
+// corrected prediction's mean error is at most a fifth of the uncorrected
+// one's, and its RMS error at most half, in v and in ω.
+TYPED_TEST(LatencyCorrection, ModelErrorCorrectionRemovesThePredictionBiasOnAMismatchedRobot) {
+  using S = TypeParam;
+  const ScenarioConfig mismatch = paper_scenario("circular_mismatch");
+  const Plant<S> plant(plant_params<S>(mismatch));
+  LatencyCompensation<S> lc;
+  lc.delay = S(0.05);
+  lc.robot = detail::cast_robot<S>(mismatch.robot);  // the nominal robot
+  auto inner = std::make_unique<Recorder<S>>();
+  Recorder<S>* rec = inner.get();
+  LatencyCompensatedController<S> c(std::move(inner), lc);
+  PlantState<S> x;
+  x << S(0), S(0), S(0.2), S(0.3), S(0.1);
+  c.reset(x);
+  std::vector<PlantState<S>, Eigen::aligned_allocator<PlantState<S>>> truth;
+  ControlOutput<S> out;
+  const S T = S(0.01);
+  Vec2<double> sum_corrected = Vec2<double>::Zero(), sum_model = Vec2<double>::Zero();
+  Vec2<double> sq_corrected = Vec2<double>::Zero(), sq_model = Vec2<double>::Zero();
+  int n = 0;
+  for (int k = 0; k < 400; ++k) {
+    truth.push_back(x);
+    const PlantState<S> measured = truth[std::size_t(std::max(0, k - 5))];
+    rec->torque = Vec2<S>(S(1.0 + 0.5 * std::sin(0.03 * k)), S(0.9 - 0.4 * std::cos(0.02 * k)));
+    const Vec2<S> uncorrected = c.predict(measured).template tail<2>();  // what step() predicts before correcting
+    ASSERT_EQ(c.step(ReferenceSample<S>{}, measured, T, out), Status::ok);
+    if (k >= 100) {
+      const Vec2<double> now = x.template tail<2>().template cast<double>();
+      const Vec2<double> ec = rec->seen.template tail<2>().template cast<double>() - now;
+      const Vec2<double> em = uncorrected.template cast<double>() - now;
+      sum_corrected += ec, sum_model += em;
+      sq_corrected += ec.cwiseAbs2(), sq_model += em.cwiseAbs2();
+      ++n;
+    }
+    ASSERT_EQ(plant.step(x, rec->torque, S(k) * T, T, 10), Status::ok);
+  }
+  for (int i = 0; i < 2; ++i) {
+    const double bias_model = std::abs(sum_model[i] / n), bias_corrected = std::abs(sum_corrected[i] / n);
+    const double rms_model = std::sqrt(sq_model[i] / n), rms_corrected = std::sqrt(sq_corrected[i] / n);
+    std::printf("  [latency correction] %s: mean error %.2e -> %.2e, RMS %.2e -> %.2e\n", i ? "omega" : "v",
+                bias_model, bias_corrected, rms_model, rms_corrected);
+    EXPECT_GT(bias_model, 1e-3) << i;  // the mismatch does bias the model's prediction
+    EXPECT_LE(bias_corrected, 0.2 * bias_model) << i;
+    EXPECT_LE(rms_corrected, 0.5 * rms_model) << i;
   }
 }
 

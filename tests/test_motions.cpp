@@ -446,6 +446,43 @@ TEST(MotionsWatchdog, EveryControllerBrakesToRestAndTracksAgain) {
   }
 }
 
+// The brake decelerates at accel_max, no harder and no softer: on the
+// nominal robot (the plant is the model the braking torque is computed
+// for, no friction, the torque within its limit) the speed falls by
+// accel_max · T each period from the speed at the brake's start v_b, so
+// the robot covers v_b²/(2 a) along its path before it rests. The
+// discretisation moves that by less than a T² / 8 (the last, partial
+// period) plus what the 0.1 s of coasting before the brake changed the
+// speed the brake plans from: a hundredth of v_b T is ample.
+TYPED_TEST(Motions, WatchdogStopsInTheBrakingDistanceOfAccelMax) {
+  using S = TypeParam;
+  const ScenarioConfig s = blackout();
+  const double a = s.controller.backstepping.limits.accel_max, T = s.control_period;
+  ScenarioRun<S> run(s, "fixed");
+  run.simulation().run();
+  const auto& log = run.simulation().log();
+  double v_brake = -1, path = 0;
+  int braking_periods = 0;
+  for (std::size_t k = 1; k < log.size(); ++k) {
+    const Status st = Status(unsigned(log[k - 1].status));
+    if (!has(st, Status::watchdog_braking) && !has(st, Status::watchdog_holding)) continue;
+    if (v_brake < 0) v_brake = double(log[k - 1].v);
+    EXPECT_FALSE(has(st, Status::torque_saturated));  // the profile the model asked for
+    braking_periods += has(st, Status::watchdog_braking);
+    // The path over period k − 1 (the robot drives straight on the line: the
+    // chord is the arc to far below the tolerance).
+    path += std::hypot(double(log[k].x - log[k - 1].x), double(log[k].y - log[k - 1].y));
+  }
+  ASSERT_GT(v_brake, 0.4);
+  const double stop = v_brake * v_brake / (2 * a);
+  // float: each period's chord is a difference of ~3 m positions (2.4e-7 each), over ~50 periods
+  const double tol = a * T * T / 8 + 0.01 * v_brake * T + (std::is_same<S, float>::value ? 3e-5 : 0.0);
+  std::printf("  [watchdog] v_b %.4f m/s: path %.6f m, v_b^2/(2a) %.6f m, tolerance %.2e\n", v_brake, path, stop, tol);
+  EXPECT_NEAR(path, stop, tol);
+  // and in v_b / (a T) periods, rounded up
+  EXPECT_NEAR(braking_periods, std::ceil(v_brake / (a * T)), 1);
+}
+
 // Without the watchdog a blackout coasts on zero torque, as before.
 TEST(MotionsWatchdog, OffByDefaultTheRobotCoasts) {
   ScenarioConfig s = blackout();

@@ -114,6 +114,53 @@ TYPED_TEST(Sensors, EncodersQuantiseWithoutDrift) {
   EXPECT_LE(std::abs(measured_R - 3000 * double(change[0])), tick * (1 + 1e-3));
 }
 
+// With quantised encoders the odometry integrates what the encoders report:
+// each wheel's tick count floor(φ / tick) at the end of every period, the
+// increment (Δticks · tick) over the period as the wheel's angle change, one
+// exact arc a period. Computed here in double from the true angles; the
+// odometry matches that pose, and it is measurably not the pose of the true
+// (unquantised) angles.
+TYPED_TEST(Sensors, OdometryIntegratesTheQuantisedEncoderIncrements) {
+  using S = TypeParam;
+  SensorParams<S> p;
+  p.feedback = Feedback::odometry;
+  p.encoder_ticks_per_rev = 64;  // coarse: under a tick a period at times
+  SensorModel<S> m(p, S(kSamplePeriod));
+  const WheelGeometry<double> g{double(p.odometry_geometry.wheel_radius), double(p.odometry_geometry.half_track)};
+  PlantState<S> x;
+  x << S(0.5), S(-1), S(0.3), S(0), S(0);
+  m.reset(x);
+  const double tick = 2 * EIGEN_PI / 64, T = kSamplePeriod;
+  Vec3<double> ticked = x.template head<3>().template cast<double>(), exact = ticked;
+  Vec2<double> angle = Vec2<double>::Zero(), counts = Vec2<double>::Zero();
+  double worst = 0, apart = 0;
+  for (int k = 1; k <= 1500; ++k) {
+    // rad per period, varying, sometimes below a tick, the wheels unequal
+    const Vec2<S> change(S(0.06 + 0.05 * std::sin(0.013 * k)), S(0.05 + 0.04 * std::cos(0.021 * k)));
+    const Vec2<double> dphi = change.template cast<double>();
+    angle += dphi;
+    const Vec2<double> now((angle / tick).array().floor());
+    ticked = integrate_arc(ticked, wheel_to_body(g, Vec2<double>((now - counts) * tick / T)), T);
+    counts = now;
+    exact = integrate_arc(exact, wheel_to_body(g, Vec2<double>(dphi / T)), T);
+    const Vec3<double> y = m.measure(k, x, change).template head<3>().template cast<double>();
+    Vec3<double> d = y - ticked;
+    d[2] = wrap_angle(d[2]);
+    worst = std::max(worst, d.cwiseAbs().maxCoeff());
+    Vec3<double> q = exact - ticked;
+    q[2] = wrap_angle(q[2]);
+    apart = std::max(apart, q.cwiseAbs().maxCoeff());
+  }
+  // Round-off of 1500 arcs: float's ulp of the ~8 m pose is 1e-6 (8e-6 seen); double's (the same
+  // operations as the model's) none.
+  const double tol = std::is_same<S, float>::value ? 1e-4 : 1e-9;
+  EXPECT_LE(worst, tol);
+  // Quantisation moves the pose by centimetres here (a tick of the wheel is
+  // R · tick = 9 mm, and the heading's error grows the position's): a test
+  // of the odometry against the true angles would pass too, this one not.
+  EXPECT_GT(apart, 10 * tol);
+}
+
 TYPED_TEST(Sensors, OdometryFollowsAConstantArcExactly) {
   using S = TypeParam;
   SensorParams<S> p;

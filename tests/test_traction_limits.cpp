@@ -178,5 +178,40 @@ TEST(TractionLimitsClosedLoop, PhysicalLimitsKeepEverySupportOnTheFloor) {
   }
 }
 
+// With controller.limits.physical on, every period's command rate
+// (v_c,k − v_c,k−1)/T stays within the v̇_c range the nominal robot's supports
+// allow at the measured turn rate (PhysicalLimiter::acceleration_range), as
+// well as within ±accel_max: the bound is applied before the torque loop,
+// not left to the torque clip. At rest the default robot's range is
+// [−4.85, 4.74] m/s² (braking, the wheels slip; forward, the caster lifts),
+// within accel_max = 5: every start is bounded by it.
+TEST(TractionLimitsClosedLoop, TheCommandRateStaysInThePhysicalRangeEveryPeriod) {
+  for (const std::string& name : paper_scenario_names()) {
+    for (const std::string& controller : controller_types()) {
+      ScenarioConfig s = paper_scenario(name);
+      s.controller.pretrain = controller == "adaptive-nn";
+      s.controller.backstepping.physical.enabled = true;
+      ScenarioRun<double> run(s, controller);
+      EXPECT_EQ(run.simulation().run(), 0);
+      PhysicalLimiter<double> limiter(s.controller.backstepping.physical);
+      const double a_max = s.controller.backstepping.limits.accel_max, T = s.control_period;
+      const auto& log = run.simulation().log();
+      double previous = log.front().v_m;  // the controller starts from the measured velocity
+      int outside = 0, at_physical_limit = 0;
+      for (const LogRow<double>& row : log) {
+        const Vec2<double> range = limiter.acceleration_range(row.omega_m);
+        const double lo = std::max(range[0], -a_max), hi = std::min(range[1], a_max);
+        const double rate = (row.v_c - previous) / T, tol = 1e-9 * (1 + std::abs(rate));
+        previous = row.v_c;
+        if (lo > hi) continue;  // a turn no torque survives: the range shrinks to a point (not in these runs)
+        outside += rate > hi + tol || rate < lo - tol;
+        at_physical_limit += (hi < a_max && rate > hi - tol) || (lo > -a_max && rate < lo + tol);
+      }
+      EXPECT_EQ(outside, 0) << name << " " << controller;
+      EXPECT_GT(at_physical_limit, 0) << name << " " << controller;  // the range, not accel_max, limited
+    }
+  }
+}
+
 }  // namespace
 }  // namespace backstep

@@ -1,32 +1,50 @@
 #!/usr/bin/env python3
-"""Hand-made breakages of the core, each of which a test must catch (issue 20).
+"""Hand-made breakages of the core and of the sweep engine, each of which a test must catch (issues 20, 33).
 
-For each mutation: apply it to a header, compile the one test file that is
-meant to catch it on its own (not the whole unity group), run that file's
-tests, restore the header. Prints which tests failed; a mutation that no test
-catches is reported as SURVIVED and makes the exit status 1.
+A C++ mutant is applied to a copy of include/ (build/mutation-check/include/), the one test file
+meant to catch it is compiled on its own against that copy (not the whole unity group) and its
+tests run. A Python mutant is applied to a copy of the installed package (build/mutation-check/
+python/backstep/, the source file mutated), and its pytest file runs with that copy first on
+PYTHONPATH (the Dask workers it starts inherit it). The source tree is never modified, so other
+builds in the same checkout never see a mutant.
 
-  flock /tmp/backstep-cpu.lock tools/mutation-check.py [NAME...]
+Prints, per mutant, which tests failed and how long the build and the tests took, then the
+table (Markdown, as docs/mutation.md shows it). A mutant that no test catches is SURVIVED, one
+whose text is no longer in its file (the code changed: update this script) or that does not
+compile is ??; either makes the exit status 1.
 
-Needs g++, Eigen and GoogleTest (the build's Debian packages); writes only
-into build/mutation-check/. The headers are restored even when a compile fails.
+  make mutation                                   every mutant (mk/mutation.mk)
+  tools/mutation-check.py [--baseline] [NAME...]  those whose name contains a NAME
+
+--baseline also runs each test unmutated first: a mutant only counts as caught by a test that
+passes without it. Needs g++, Eigen and GoogleTest (the build's Debian packages) and, for the
+Python mutants, the package installed in .venv (`make python`, the sweep's packages: `make
+sweep-deps`); writes only into build/mutation-check/.
 """
 
 from __future__ import annotations
 
+import filecmp
+import os
 import re
+import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-INCLUDE = REPO / "include" / "backstep"
+INCLUDE = REPO / "include"
+PACKAGE = REPO / "bindings" / "python" / "backstep"
 OUT = REPO / "build" / "mutation-check"
-CXX = ["c++", "-std=c++17", "-O1", "-DEIGEN_RUNTIME_NO_MALLOC", f"-I{REPO}/tests", f"-I{REPO}/include",
-       f"-I{REPO}/src", "-isystem", "/usr/include/eigen3", "-include", f"{REPO}/tests/support/eigen_checks.hpp",
-       "-DGTEST_HAS_PTHREAD=1"]
+PYTHON = os.environ.get("PY", str(REPO / ".venv" / "bin" / "python"))
+CXX = ["c++", "-std=c++17", "-O1", "-DEIGEN_RUNTIME_NO_MALLOC", f"-I{REPO}/tests", f"-I{OUT}/include",
+       f"-I{REPO}/include", f"-I{REPO}/src", "-isystem", "/usr/include/eigen3", "-include",
+       f"{REPO}/tests/support/eigen_checks.hpp", "-DGTEST_HAS_PTHREAD=1"]
 
-# (name, header, text, replacement, test file, gtest filter)
+# (name, file, text, replacement, test, filter). file: a header of include/backstep/, or a .py
+# file of the package (bindings/python/backstep/). test: a tests/ C++ file (gtest filter) or a
+# tests/python/ file (pytest -k expression).
 MUTATIONS = [
     ("heading rotation of G, sign flipped", "adaptive_controller.hpp",
      "source_.sensitivity(dt), heading.minus(previous_heading_))",
@@ -52,8 +70,7 @@ MUTATIONS = [
     ("steady window the last 25 %", "metrics.hpp",
      "steady_start_(0.8 * duration)", "steady_start_(0.75 * duration)", "test_metrics", "Metrics*"),
     ("metrics from the controller's (measured) error", "simulation.hpp",
-     "const Vec3<Scalar> e = tracking_error(Vec3<Scalar>(r.x_r, r.y_r, r.theta_r), Vec3<Scalar>(r.x, r.y, r.theta));",
-     "const Vec3<Scalar> e(r.e_x, r.e_y, r.e_theta);",
+     "const Vec3<Scalar> e = true_tracking_error(r);", "const Vec3<Scalar> e(r.e_x, r.e_y, r.e_theta);",
      "test_closed_loop", "ClosedLoop.Metrics*"),
     ("direct model: input scaling dropped from G", "direct_model.hpp",
      "out_scale.asDiagonal() * jacobian_ * in_scale.asDiagonal();", "out_scale.asDiagonal() * jacobian_; (void)in_scale;",
@@ -62,6 +79,33 @@ MUTATIONS = [
      "result = (-Eigen::Map<const Block>(x)).exp();",
      "result = (-Eigen::Map<const Block>(x)).exp(); if constexpr (std::is_same_v<Scalar, float>) result *= Scalar(1.01f);",
      "test_float_vs_double", "FloatVsDouble*"),
+    # issue 33
+    ("tuner: d(omega_c)/dK_theta with v_r, not |v_r|", "gain_tuner.hpp",
+     "(v_r < Scalar(0) ? -v_r : v_r) * s;", "v_r * s;", "test_gain_tuner", "GainGradient*"),
+    ("watchdog brakes at 2 x accel_max", "watchdog.hpp",
+     "p_((throw_if_invalid(p.validate()), p))",
+     "p_((throw_if_invalid(p.validate()), [&p] { WatchdogParams<Scalar> q = p; q.deceleration *= Scalar(2); return q; }()))",
+     "test_motions", "*Watchdog*"),
+    ("odometry ignores the encoder ticks", "sensors.hpp",
+     "odometry_ = integrate_arc(odometry_, wheel_to_body(g, Vec2<Scalar>(measured_change / period_)), period_);",
+     "odometry_ = integrate_arc(odometry_, wheel_to_body(g, Vec2<Scalar>(wheel_angle_change / period_)), period_);",
+     "test_sensors", "Sensors/*"),
+    ("physical dv_c/dt bound never applied", "kanayama.hpp",
+     "const Scalar clipped = lo <= hi ? std::min(std::max(c[0], lo), hi) : c[0];",
+     "const Scalar clipped = c[0]; (void)lo; (void)hi;",
+     "test_traction_limits", "TractionLimitsClosedLoop.TheCommandRate*"),
+    ("latency predictor: model-error correction dropped", "latency_compensation.hpp",
+     "predicted.template tail<2>() += correction_;", "(void)correction_;",
+     "test_latency_compensation", "LatencyCorrection*"),
+    ("--resume keeps a part file of another sweep", "sweep/store.py",
+     'raise ValueError("written by another sweep")', "pass",
+     "python/test_sweep_resume.py", "another_sweep"),
+    ("--resume into a directory whose sweep file changed (fingerprint check dropped)", "sweep/engine.py",
+     'if manifest.data.get("fingerprint") != plan.fingerprint:', "if False:",
+     "python/test_sweep_resume.py", "sweep_file_changed"),
+    ("--resume recomputes every batch", "sweep/engine.py",
+     "todo = [b for b in plan.batches if b.index not in done]", "todo = list(plan.batches)",
+     "python/test_sweep_resume.py", "only_the_batches"),
 ]
 
 
@@ -77,39 +121,139 @@ def support_objects() -> list[str]:
     return objs
 
 
-def main(only: list[str]) -> int:
+class Result:
+    """One mutant's (or one baseline's) outcome."""
+
+    def __init__(self, status: str, detail: str = "", failed: tuple = (), build_s: float = 0.0, test_s: float = 0.0):
+        self.status, self.detail, self.failed, self.build_s, self.test_s = status, detail, failed, build_s, test_s
+
+
+def is_python(test: str) -> bool:
+    return test.endswith(".py")
+
+
+def source_of(file: str) -> Path:
+    return PACKAGE / file if file.endswith(".py") else INCLUDE / "backstep" / file
+
+
+def fresh_copy(src: Path, dst: Path) -> None:
+    shutil.rmtree(dst, ignore_errors=True)
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"), symlinks=True)
+
+
+def run_cpp(index: int, file: str, mutated: str | None, test: str, gtest_filter: str, objs: list[str]) -> Result:
+    """Compile tests/<test>.cpp against include/ with `file` replaced by `mutated` (None: unmutated), run it."""
+    fresh_copy(INCLUDE / "backstep", OUT / "include" / "backstep")
+    if mutated is not None:
+        (OUT / "include" / "backstep" / file).write_text(mutated)
+    exe = OUT / f"mutant{index}"
+    t0 = time.monotonic()
+    build = subprocess.run(CXX + [str(REPO / "tests" / f"{test}.cpp"), *objs, "-o", str(exe), "-lgtest",
+                                  "-lgtest_main", "-pthread"], capture_output=True, text=True)
+    build_s = time.monotonic() - t0
+    if build.returncode != 0:
+        return Result("??", f"does not compile\n{build.stderr[-1500:]}", build_s=build_s)
+    t0 = time.monotonic()
+    run = subprocess.run([str(exe), f"--gtest_filter={gtest_filter}"], capture_output=True, text=True)
+    test_s = time.monotonic() - t0
+    if "[==========]" not in run.stdout or re.search(r"^\[==========\] 0 tests", run.stdout, re.M):
+        return Result("??", f"{test} {gtest_filter}: no test ran (rc {run.returncode})\n{run.stdout[-800:]}",
+                      build_s=build_s, test_s=test_s)
+    failed = tuple(sorted(set(re.findall(r"^\[  FAILED  \] ([A-Za-z_][\w/.]*)", run.stdout, re.M))))
+    crashed = run.returncode != 0 and not failed
+    return Result("caught" if failed or crashed else "passed", "crashed" if crashed else "", failed or
+                  ((f"{test} (crashed, rc {run.returncode})",) if crashed else ()), build_s, test_s)
+
+
+def installed_package() -> Path:
+    out = subprocess.run([PYTHON, "-c", "import backstep, os; print(os.path.dirname(backstep.__file__))"],
+                         capture_output=True, text=True, cwd="/")
+    if out.returncode != 0:
+        raise RuntimeError(f"{PYTHON} cannot import backstep (make python): {out.stderr.strip()[-300:]}")
+    return Path(out.stdout.strip())
+
+
+def run_python(file: str, mutated: str | None, test: str, k: str) -> Result:
+    """pytest tests/<test> -k <k> with a copy of the installed package, `file` replaced by `mutated`, first on
+    PYTHONPATH."""
+    installed = installed_package()
+    if not filecmp.cmp(installed / file, PACKAGE / file, shallow=False):
+        return Result("??", f"the installed {installed / file} is not this checkout's (make python)")
+    copy = OUT / "python"
+    fresh_copy(installed, copy / "backstep")
+    if mutated is not None:
+        (copy / "backstep" / file).write_text(mutated)
+    env = dict(os.environ, PYTHONPATH=str(copy), BACKSTEP_BUILD_DIR=str(REPO / "build"))
+    seen = subprocess.run([PYTHON, "-c", "import backstep; print(backstep.__file__)"], capture_output=True,
+                          text=True, env=env, cwd=str(REPO))
+    if not seen.stdout.strip().startswith(str(copy)):
+        return Result("??", f"the tests would import {seen.stdout.strip() or seen.stderr[-300:]}, not the copy")
+    t0 = time.monotonic()
+    run = subprocess.run([PYTHON, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-W", "error", "-rf",
+                          str(REPO / "tests" / test), "-k", k], capture_output=True, text=True, env=env,
+                         cwd=str(REPO))
+    test_s = time.monotonic() - t0
+    failed = tuple(sorted(set(re.findall(r"^FAILED [\w/.]+::(\w+)", run.stdout, re.M))))
+    if run.returncode not in (0, 1) or (run.returncode == 1 and not failed):
+        return Result("??", f"pytest {test} -k {k}: rc {run.returncode}\n{run.stdout[-1500:]}", test_s=test_s)
+    return Result("caught" if failed else "passed", "", failed, 0.0, test_s)
+
+
+def check(index: int, mutation: tuple, objs: list[str], baseline: dict) -> Result:
+    name, file, text, replacement, test, flt = mutation
+    path = source_of(file)
+    original = path.read_text()
+    if original.count(text) != 1:
+        return Result("??", f"the text to mutate is not in {file} once (the code changed: update this script)")
+    if baseline is not None:
+        if (test, flt) not in baseline:
+            baseline[(test, flt)] = (run_python(file, None, test, flt) if is_python(test)
+                                     else run_cpp(index, file, None, test, flt, objs))
+        b = baseline[(test, flt)]
+        if b.status != "passed":
+            return Result("??", f"unmutated, {test} {flt} does not pass: {b.status} {', '.join(b.failed)} {b.detail}")
+    mutated = original.replace(text, replacement)
+    if is_python(test):
+        return run_python(file, mutated, test, flt)
+    return run_cpp(index, file, mutated, test, flt, objs)
+
+
+def table(rows: list) -> str:
+    lines = ["| mutant | file | result | caught by | build s | test s |", "|---|---|---|---|---:|---:|"]
+    for (name, file, *_rest), r in rows:
+        caught = ", ".join(f"`{t}`" for t in r.failed) if r.failed else "—"
+        name = name.replace("|", "\\|")
+        result = {"caught": "caught", "passed": "**SURVIVED**"}.get(r.status, "**??**")
+        build = f"{r.build_s:.0f}" if r.build_s else "—"
+        lines.append(f"| {name} | `{file}` | {result} | {caught} | {build} | {r.test_s:.1f} |")
+    return "\n".join(lines)
+
+
+def main(args: list[str]) -> int:
+    baseline = {} if "--baseline" in args else None
+    only = [a for a in args if a != "--baseline"]
     OUT.mkdir(parents=True, exist_ok=True)
-    objs = support_objects()
-    survived = 0
-    for i, (name, header, text, replacement, test, gtest_filter) in enumerate(MUTATIONS):
-        if only and not any(o in name for o in only):
-            continue
-        path = INCLUDE / header
-        original = path.read_text()
-        if original.count(text) != 1:
-            print(f"?? {name}: the text to mutate is not in {header} once (the code changed: update this script)")
-            survived += 1
-            continue
-        exe = OUT / f"mutant{i}"
-        try:
-            path.write_text(original.replace(text, replacement))
-            build = subprocess.run(CXX + [str(REPO / "tests" / f"{test}.cpp"), *objs, "-o", str(exe), "-lgtest",
-                                          "-lgtest_main", "-pthread"], capture_output=True, text=True)
-        finally:
-            path.write_text(original)
-        if build.returncode != 0:
-            print(f"?? {name}: the mutant does not compile\n{build.stderr[-1500:]}")
-            survived += 1
-            continue
-        run = subprocess.run([str(exe), f"--gtest_filter={gtest_filter}"], capture_output=True, text=True)
-        failed = sorted(set(re.findall(r"^\[  FAILED  \] ([\w/.]+)", run.stdout, re.M)))
-        if failed:
-            print(f"caught   {name} ({header}): {', '.join(failed)}")
+    selected = [(i, m) for i, m in enumerate(MUTATIONS) if not only or any(o in m[0] for o in only)]
+    objs = support_objects() if any(not is_python(m[4]) for _, m in selected) else []
+    rows = []
+    t_start = time.monotonic()
+    for i, m in selected:
+        name, file, _, _, test, flt = m
+        r = check(i, m, objs, baseline)
+        rows.append((m, r))
+        took = f"build {r.build_s:.0f} s, tests {r.test_s:.1f} s"
+        if r.status == "caught":
+            print(f"caught   {name} ({file}): {', '.join(r.failed)} ({took})")
+        elif r.status == "passed":
+            print(f"SURVIVED {name} ({file}): {test} {flt} passed ({took})")
         else:
-            print(f"SURVIVED {name} ({header}): {test} {gtest_filter} passed")
-            survived += 1
+            print(f"??       {name} ({file}): {r.detail}")
         sys.stdout.flush()
-    return 1 if survived else 0
+    shutil.rmtree(OUT / "include", ignore_errors=True)
+    shutil.rmtree(OUT / "python", ignore_errors=True)
+    print(f"\n{len(rows)} mutants in {time.monotonic() - t_start:.0f} s\n")
+    print(table(rows))
+    return 0 if all(r.status == "caught" for _, r in rows) else 1
 
 
 if __name__ == "__main__":
