@@ -440,6 +440,8 @@ std::unique_ptr<Controller<Scalar>> make_controller(const ScenarioConfig& s, con
   w.deceleration << Scalar(s.controller.backstepping.limits.accel_max), Scalar(s.controller.backstepping.limits.alpha_max);
   w.model = detail::cast_robot<Scalar>(s.robot);
   w.torque_max = Scalar(s.controller.backstepping.wheel_pd.torque_max);
+  w.physical.enabled = s.controller.backstepping.physical.enabled;
+  w.physical.robot = w.model;
   return std::make_unique<WatchdogController<Scalar>>(std::move(c), w);
 }
 
