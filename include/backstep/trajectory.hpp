@@ -181,6 +181,14 @@ template <class Scalar>
 struct WaypointSegment {
   Scalar heading = Scalar(0);  ///< direction of travel [rad]; a zero-length segment inherits its predecessor's
   bool reverse = false;        ///< driven backwards
+  bool after_cusp = false;     ///< it leaves a cusp (motion auto): the direction flipped at its start
+  /// A quintic Hermite curve, not the cubic: the segment starts or ends at a
+  /// cusp, where its acceleration is set (accel0, accel1) so that the robot
+  /// arrives and leaves along one axis (BasicWaypointTrajectory::shape_cusps).
+  bool quintic = false;
+  Scalar accel0[2] = {Scalar(0), Scalar(0)};  ///< d²p/ds² at the segment's start (s ∈ [0, 1]) [m]
+  Scalar accel1[2] = {Scalar(0), Scalar(0)};  ///< d²p/ds² at its end [m]
+  Scalar rest_heading = Scalar(0);  ///< the travel direction [rad] where the curve's speed is 0 (at a cusp)
 };
 
 /// Through timed waypoints, either piecewise linear (constant speed per
@@ -257,6 +265,18 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     const Scalar w_d3[4] = {Scalar(12), Scalar(6), Scalar(-12), Scalar(6)};
     const Scalar h2 = h * h, h3 = h * h * h;
     Scalar pos[2], d1[2], d2[2], d3[2];
+    if (segments_[i].quintic) {
+      const WaypointSegment<Scalar>& seg = segments_[i];
+      for (int k = 0; k < 2; ++k) {
+        const Scalar P[6] = {k == 0 ? p0.x : p0.y, tangents_[i][k] * h,      seg.accel0[k],
+                             seg.accel1[k],        tangents_[i + 1][k] * h, k == 0 ? p1.x : p1.y};
+        Scalar q[4];
+        quintic_hermite(s, P, q);
+        pos[k] = q[0], d1[k] = q[1] / h, d2[k] = q[2] / h2, d3[k] = q[3] / h3;
+      }
+      r = sample_from_derivatives(pos[0], pos[1], d1[0], d1[1], d2[0], d2[1], d3[0], d3[1], seg.rest_heading);
+      return seg.reverse ? backwards(r) : r;
+    }
     for (int k = 0; k < 2; ++k) {
       const Scalar P[4] = {k == 0 ? p0.x : p0.y, tangents_[i][k] * h, k == 0 ? p1.x : p1.y, tangents_[i + 1][k] * h};
       pos[k] = hermite_sum(w_pos, P);
@@ -308,16 +328,20 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
     segments_.resize(n - 1);
     bool driving_backwards = motion_ == Motion::reverse;
     for (std::size_t i = 0; i + 1 < n; ++i) {
+      segments_[i] = WaypointSegment<Scalar>{};
       if (segment_length2(i) == Scalar(0)) {
         tangents_[i].setZero();
         tangents_[i + 1].setZero();
       } else if (motion_ == Motion::autodetect && i > 0 && is_cusp(i)) {
         driving_backwards = !driving_backwards;
         tangents_[i].setZero();
+        segments_[i].after_cusp = true;
       }
       segments_[i].heading = segment_heading(i, Scalar(0));
+      segments_[i].rest_heading = segments_[i].heading;
       segments_[i].reverse = driving_backwards;
     }
+    if (interp_ == Interpolation::cubic) shape_cusps();
     // The heading held at rest before the start and after the end.
     start_heading_ = facing(0, segments_[0].heading);
     end_heading_ = facing(n - 2, segments_[n - 2].heading);
@@ -330,6 +354,73 @@ class BasicWaypointTrajectory : public Trajectory<Scalar> {
   static Scalar hermite_sum(const Scalar (&w)[4], const Scalar (&p)[4]) noexcept {
     return w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3] * p[3];
   }
+  // The quintic Hermite curve of P = [p0, v0, a0, a1, v1, p1] (derivatives in s) at s ∈ [0, 1]:
+  // q = [p, dp/ds, d²p/ds², d³p/ds³].
+  static void quintic_hermite(Scalar s, const Scalar (&P)[6], Scalar (&q)[4]) noexcept {
+    // Each basis polynomial's coefficients of s^0 .. s^5, in P's order.
+    static constexpr Scalar kBasis[6][6] = {
+        {1, 0, 0, -10, 15, -6},           {0, 1, 0, -6, 8, -3},
+        {0, 0, Scalar(0.5), Scalar(-1.5), Scalar(1.5), Scalar(-0.5)},
+        {0, 0, 0, Scalar(0.5), -1, Scalar(0.5)}, {0, 0, 0, -4, 7, -3}, {0, 0, 0, 10, -15, 6}};
+    Scalar c[6] = {};  // the curve's coefficients
+    for (int b = 0; b < 6; ++b)
+      for (int n = 0; n < 6; ++n) c[n] += kBasis[b][n] * P[b];
+    for (int k = 0; k < 4; ++k) {  // the k-th derivative by Horner's rule
+      Scalar v = Scalar(0);
+      for (int n = 5; n >= k; --n) {
+        Scalar f = Scalar(1);  // n! / (n - k)!
+        for (int j = 0; j < k; ++j) f *= Scalar(n - j);
+        v = v * s + f * c[n];
+      }
+      q[k] = v;
+    }
+  }
+
+  // At a cusp the cubic comes to rest (zero tangent), arriving along −p''(1)
+  // of the segment before and leaving along p''(0) of the one after: opposite
+  // directions only when the legs are collinear, so elsewhere the heading
+  // (the travel direction, turned by π when backing) would jump at the cusp
+  // by the angle between them. Both segments become quintic Hermite curves,
+  // their positions and tangents as the cubic's, the acceleration at their
+  // far ends the cubic's too, and at the cusp one acceleration a·(−d) along
+  // the cusp's axis d (the bisector of the arrival direction and the
+  // reversed departure; a the mean of the two cubics' there): the robot
+  // arrives along d and leaves along −d facing the same way, and the
+  // acceleration is continuous through the cusp.
+  void shape_cusps() noexcept {
+    const std::size_t n = pts_.size();
+    // Every segment's own cubic accelerations at its ends, d²p/ds² (kept where no cusp sets them).
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      const Scalar h = pts_[i + 1].t - pts_[i].t;
+      for (int k = 0; k < 2; ++k) {
+        const Scalar P0 = k == 0 ? pts_[i].x : pts_[i].y, P1 = k == 0 ? pts_[i + 1].x : pts_[i + 1].y;
+        const Scalar M0 = tangents_[i][k] * h, M1 = tangents_[i + 1][k] * h;
+        segments_[i].accel0[k] = -6 * P0 - 4 * M0 + 6 * P1 - 2 * M1;
+        segments_[i].accel1[k] = 6 * P0 + 2 * M0 - 6 * P1 + 4 * M1;
+      }
+    }
+    for (std::size_t c = 1; c + 1 < n; ++c) {
+      if (!segments_[c].after_cusp || segment_length2(c - 1) == Scalar(0)) continue;
+      WaypointSegment<Scalar>& in = segments_[c - 1];
+      WaypointSegment<Scalar>& out = segments_[c];
+      const Scalar h_in = pts_[c].t - pts_[c - 1].t, h_out = pts_[c + 1].t - pts_[c].t;
+      const Scalar a_in = std::hypot(in.accel1[0], in.accel1[1]), a_out = std::hypot(out.accel0[0], out.accel0[1]);
+      if (!(a_in > Scalar(0)) || !(a_out > Scalar(0))) continue;
+      Scalar d[2] = {-in.accel1[0] / a_in - out.accel0[0] / a_out, -in.accel1[1] / a_in - out.accel0[1] / a_out};
+      const Scalar norm = std::hypot(d[0], d[1]);
+      if (!(norm > Scalar(1e-6))) continue;  // arrival and departure the same way: no axis (not a cusp)
+      d[0] /= norm, d[1] /= norm;
+      const Scalar a = (a_in / (h_in * h_in) + a_out / (h_out * h_out)) / 2;  // [m/s²]
+      for (int k = 0; k < 2; ++k) {
+        in.accel1[k] = -a * h_in * h_in * d[k];
+        out.accel0[k] = -a * h_out * h_out * d[k];
+      }
+      in.quintic = out.quintic = true;
+      in.rest_heading = std::atan2(d[1], d[0]);
+      out.rest_heading = std::atan2(-d[1], -d[0]);
+    }
+  }
+
   // The same motion seen by a robot that drives it backwards.
   static ReferenceSample<Scalar> backwards(ReferenceSample<Scalar> r) noexcept {
     r.pose[2] = wrap_angle(r.pose[2] + Scalar(EIGEN_PI));
