@@ -182,11 +182,6 @@ TEST(NoiseRobustness, NoImperfectionMakesANanOrDiverges) {
       bool ideal_finite = true;
       const double ideal_error = final_error_of(ideal, ideal_finite);
       for (int c = 0; c < 7; ++c) {
-        // Known gap: pure pursuit's clock counts only its valid steps, so every
-        // lost measurement leaves its path window a period behind the
-        // reference; with 5 % dropout it ends 15-18 cm off (README, "The
-        // peers"). Its other conditions are checked.
-        if (controller == "pure-pursuit" && c == 6) continue;
         ScenarioRun<double> run(conditions(paper_scenario(name), c), controller);
         const long faults = run.simulation().run();
         bool finite = true;

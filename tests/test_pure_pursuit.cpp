@@ -277,7 +277,8 @@ TYPED_TEST(PurePursuitGeometry, ApproachSlowsDownAndStopsAtTheEnd) {
 
 // The cost claim: a step samples only the grid points that entered the
 // window. Δτ = 4 s / 64 = 62.5 ms, dt = 10 ms: 1000 steps (10 s) take 64
-// points at reset and 159 more, not 64 a step.
+// points at reset and 159 more, not 64 a step, besides the one sample a
+// step that checks the reference's time (a constant, not the window's).
 TYPED_TEST(PurePursuitGeometry, PathWindowSamplesOnlyNewGridPoints) {
   using S = TypeParam;
   Fixture<S> f(S(0.5));
@@ -292,8 +293,9 @@ TYPED_TEST(PurePursuitGeometry, PathWindowSamplesOnlyNewGridPoints) {
     ref.pose[0] = S(0.5) * S(k) * S(0.01);
     ASSERT_FALSE(is_fault(f.c->step(ref, x, S(0.01), out)));
   }
-  // The last step's window ends at grid point ⌊9.99/0.0625⌋ + 64 = 223.
-  EXPECT_EQ(f.path->samples - at_reset - 1, 159);
+  // The last step's window ends at grid point ⌊9.99/0.0625⌋ + 64 = 223: 159 new grid points, and one
+  // sample a step at the clock, to check that the reference is the path's there (it is: no catching up).
+  EXPECT_EQ(f.path->samples - at_reset - 1, 159 + 1000);
   EXPECT_NEAR(double(f.c->clock()), 10.0, loose<S>());
 }
 
@@ -366,6 +368,40 @@ TEST(PurePursuitClosedLoop, ConvergesOnThePaperScenarios) {
       EXPECT_LT(std::abs(e_theta), 0.05) << ex.name;
       EXPECT_LE(m.torque_max, config.controller.backstepping.wheel_pd.torque_max + 1e-6) << ex.name;
     }
+  }
+}
+
+// Lost measurements fault pure pursuit's steps, which leave its clock where it was; the caller's time
+// goes on. Its window must follow the reference's time (issue 28: it trailed the path by every lost
+// period, 15-18 cm off after 5 % dropout, and never recovered after a blackout): after a blackout with
+// the watchdog it tracks again as closely as without one, and under 5 % dropout it stays on schedule.
+TEST(PurePursuitClosedLoop, ItsPathWindowFollowsTheReferencesTimeThroughLostMeasurements) {
+  for (const bool use_float : {false, true}) {
+    ScenarioConfig s = paper_scenario("linear");
+    s.initial_pose << 0, 0, EIGEN_PI / 4;
+    s.duration = 12;
+    s.sensors.blackout << 5, 5.5;
+    s.controller.watchdog_timeout = 0.1;
+    ScenarioConfig c = paper_scenario("circular");
+    c.sensors.dropout = 0.05;
+    c.sensors.seed = 7;
+    double blackout_error = 0, dropout_error = 0;
+    const auto final_error = [](auto& run) {
+      run.simulation().run();
+      const auto& r = run.simulation().log().back();
+      return std::hypot(double(r.x_r - r.x), double(r.y_r - r.y));  // the true error to where the path is now
+    };
+    if (use_float) {
+      ScenarioRun<float> b(s, "pure-pursuit"), d(c, "pure-pursuit");
+      blackout_error = final_error(b), dropout_error = final_error(d);
+    } else {
+      ScenarioRun<double> b(s, "pure-pursuit"), d(c, "pure-pursuit");
+      blackout_error = final_error(b), dropout_error = final_error(d);
+    }
+    // 0.5 s behind at 0.5 m/s was 0.25 m; tracking again means the converged figure of the test above.
+    EXPECT_LT(blackout_error, 0.01) << (use_float ? "float" : "double");
+    // 5 % of 40 s is 2 s of lost periods, 1 m behind at 0.5 m/s if the clock trailed them.
+    EXPECT_LT(dropout_error, 0.02) << (use_float ? "float" : "double");
   }
 }
 

@@ -55,8 +55,13 @@
 // heading (the robot stops at the goal).
 //
 // A faulted step (NaN/Inf input, bad dt) outputs zero torque and changes
-// no state, the clock included: after a fault the window starts one period
-// behind; the path it samples is the same curve.
+// no state, the clock included. The caller's time goes on meanwhile (a lost
+// measurement, a blackout), so each valid step first checks that the
+// reference it is handed is the path at its clock, and when it is not,
+// finds the whole number of periods the reference is ahead (at most
+// kMaxCatchUp, one path sample each) and moves the clock there: the window
+// follows the reference's time, and the robot catches up with where the
+// path is now instead of trailing it by every lost period.
 #pragma once
 
 #include <array>
@@ -316,7 +321,8 @@ class PurePursuitController final : public Controller<Scalar> {
       return fault_output(out, Status::fault_invalid_input);
     // The window is a cache of path samples on a fixed grid: filling it is
     // not a change of state (a later step at the same time reads the same).
-    if (!window_.update(*path_, clock_)) return fault_output(out, Status::fault_invalid_input);
+    const Scalar clock = caught_up(ref, dt);
+    if (!window_.update(*path_, clock)) return fault_output(out, Status::fault_invalid_input);
     const HeadingRotation<Scalar> heading = HeadingRotation<Scalar>::of(measured[2]);
     const Vec3<Scalar> e = tracking_error(ref.pose, Vec3<Scalar>(measured.template head<3>()), heading);
     PursuitState<Scalar> st;
@@ -324,9 +330,13 @@ class PurePursuitController final : public Controller<Scalar> {
     const Status s = core_.step_from_command(unlimited, e, measured, Vec3<Scalar>::Zero(), dt, out);
     if (is_fault(s)) return s;
     state_ = st;
+    if (clock != clock_) clock_ = clock, clock_carry_ = Scalar(0);
     advance_clock(dt);
     return s;
   }
+
+  /// How many periods past its clock a step looks for the reference's time (20 s at 100 Hz).
+  static constexpr int kMaxCatchUp = 2000;
 
   /// Back to the start: the clock at 0, the window sampled again, the wheel loop from `measured`.
   void reset(const PlantState<Scalar>& measured) noexcept override {
@@ -429,6 +439,26 @@ class PurePursuitController final : public Controller<Scalar> {
     st.speed = speed;
     const Scalar v = dir * speed;
     return Vec2<Scalar>(v, v * st.curvature);
+  }
+
+  // The time of the reference the step is handed: the clock, or the clock plus the whole number of
+  // periods the caller's time has moved on past it (a lost measurement faults a step, which leaves the
+  // clock where it was). A reference matches a path sample to the rounding a clock of summed periods
+  // has (a few ulp of t, times the speed); when none within kMaxCatchUp does, the clock as it is.
+  Scalar caught_up(const ReferenceSample<Scalar>& ref, Scalar dt) const noexcept {
+    if (matches(path_->sample(clock_), ref)) return clock_;
+    for (int k = 1; k <= kMaxCatchUp; ++k) {
+      const Scalar t = clock_ + Scalar(k) * dt;
+      if (matches(path_->sample(t), ref)) return t;
+    }
+    return clock_;
+  }
+  bool matches(const ReferenceSample<Scalar>& a, const ReferenceSample<Scalar>& b) const noexcept {
+    const Scalar eps = std::numeric_limits<Scalar>::epsilon();
+    const Scalar scale = Scalar(1) + std::abs(b.pose[0]) + std::abs(b.pose[1]) + std::abs(b.v) * (Scalar(1) + clock_);
+    const Scalar tol = Scalar(64) * eps * scale;
+    return std::abs(a.pose[0] - b.pose[0]) <= tol && std::abs(a.pose[1] - b.pose[1]) <= tol &&
+           std::abs(a.v - b.v) <= tol * (Scalar(1) + std::abs(b.v_dot));
   }
 
   // Compensated (Kahan) sum: the clock stays within an ulp of Σ dt, in float too.
