@@ -22,12 +22,9 @@ controller:
   adaptive:
     k_min: {k_y: 1.0, k_theta: 0.5}
     k_max: {k_y: 400.0, k_theta: 80.0}
-    learning_rate: {k_y: 200.0, k_theta: 20.0}
-  adaptive_nn:
-    learning_rate: {k_y: 1000.0, k_theta: 100.0}
   direct_model: {speed_scale: 1.0, turn_scale: 2.0}
-  nn_computed_torque: {k4: 41.9, k_z: 0.1676, w_max: 75.0, speed_scale: 1.0, turn_scale: 2.0, accel_scale: 1.5,
-    alpha_scale: 2.0}
+  nn_computed_torque: {k4: 41.9, k_z: 0.1676, w_max: 75.0, learning_rate_w: 15.0, learning_rate_v: 1.5, speed_scale: 1.0,
+    turn_scale: 2.0, accel_scale: 1.5, alpha_scale: 2.0}
   pure_pursuit: {min_lookahead_distance: 0.1, max_lookahead_distance: 0.5, regulation_min_radius: 0.9, regulation_min_speed: 0.25,
     approach_distance: 0.6, approach_min_speed: 0.05, goal_tolerance: 0.05, rotate_speed: 1.6}
   nmpc:

@@ -23,12 +23,9 @@ controller:
   adaptive:
     k_min: {k_y: 0.25, k_theta: 0.25}
     k_max: {k_y: 100.0, k_theta: 40.0}
-    learning_rate: {k_y: 3.125, k_theta: 1.25}
-  adaptive_nn:
-    learning_rate: {k_y: 15.625, k_theta: 6.25}
   direct_model: {speed_scale: 2.0, turn_scale: 4.0}
-  nn_computed_torque: {k4: 4.85, k_z: 0.019399999999999997, w_max: 22.0, speed_scale: 2.0, turn_scale: 4.0, accel_scale: 2.0,
-    alpha_scale: 8.333333333333334}
+  nn_computed_torque: {k4: 4.85, k_z: 0.019399999999999997, w_max: 22.000000000000004, learning_rate_w: 4.4, learning_rate_v: 0.44000000000000006,
+    speed_scale: 2.0, turn_scale: 4.0, accel_scale: 2.0, alpha_scale: 8.333333333333334}
   pure_pursuit: {min_lookahead_distance: 0.2, max_lookahead_distance: 1.0, regulation_min_radius: 1.8, regulation_min_speed: 0.5,
     approach_distance: 1.2, approach_min_speed: 0.1, goal_tolerance: 0.1, rotate_speed: 1.8}
   nmpc:

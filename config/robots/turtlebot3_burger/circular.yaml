@@ -24,12 +24,9 @@ controller:
   adaptive:
     k_min: {k_y: 1.0, k_theta: 0.5}
     k_max: {k_y: 400.0, k_theta: 80.0}
-    learning_rate: {k_y: 4132.231404958678, k_theta: 413.22314049586777}
-  adaptive_nn:
-    learning_rate: {k_y: 20661.15702479339, k_theta: 2066.115702479339}
   direct_model: {speed_scale: 0.22, turn_scale: 2.84}
-  nn_computed_torque: {k4: 0.0326, k_z: 0.00013039999999999997, w_max: 0.6, speed_scale: 0.22, turn_scale: 2.84,
-    accel_scale: 1.25, alpha_scale: 1.0666666666666667}
+  nn_computed_torque: {k4: 0.0326, k_z: 0.00013039999999999997, w_max: 0.6, learning_rate_w: 0.12, learning_rate_v: 0.012,
+    speed_scale: 0.22, turn_scale: 2.84, accel_scale: 1.25, alpha_scale: 1.0666666666666667}
   pure_pursuit: {min_lookahead_distance: 0.022000000000000002, max_lookahead_distance: 0.11, regulation_min_radius: 0.198,
     regulation_min_speed: 0.055, approach_distance: 0.132, approach_min_speed: 0.011000000000000001, goal_tolerance: 0.011000000000000001,
     rotate_speed: 1.8}

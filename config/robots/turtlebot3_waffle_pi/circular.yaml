@@ -24,12 +24,9 @@ controller:
   adaptive:
     k_min: {k_y: 1.0, k_theta: 0.5}
     k_max: {k_y: 400.0, k_theta: 80.0}
-    learning_rate: {k_y: 2958.5798816568044, k_theta: 295.85798816568047}
-  adaptive_nn:
-    learning_rate: {k_y: 14792.899408284022, k_theta: 1479.2899408284022}
   direct_model: {speed_scale: 0.26, turn_scale: 1.82}
-  nn_computed_torque: {k4: 0.0624, k_z: 0.0002496, w_max: 1.1500000000000001, speed_scale: 0.26, turn_scale: 1.82,
-    accel_scale: 1.25, alpha_scale: 1.0666666666666667}
+  nn_computed_torque: {k4: 0.0624, k_z: 0.0002496, w_max: 1.15, learning_rate_w: 0.22999999999999998, learning_rate_v: 0.023,
+    speed_scale: 0.26, turn_scale: 1.82, accel_scale: 1.25, alpha_scale: 1.0666666666666667}
   pure_pursuit: {min_lookahead_distance: 0.026000000000000002, max_lookahead_distance: 0.13, regulation_min_radius: 0.234,
     regulation_min_speed: 0.065, approach_distance: 0.156, approach_min_speed: 0.013000000000000001, goal_tolerance: 0.013000000000000001,
     rotate_speed: 1.4560000000000002}
