@@ -101,3 +101,23 @@ def test_the_watchdog_brakes_stops_and_holds_where_the_motions_guide_says():
                 f"{final * 1e3:.1f}"] == [brake_at, stop, v2_2a, hold_at, final_mm], controller
         # at rest while holding
         assert np.all(np.abs(log["v"][k1:k1 + 10]) < 1e-4), controller
+
+
+def test_the_adaptive_tuners_freeze_their_gains_while_the_posture_law_holds_the_stop():
+    assert "The adaptive tuners freeze their gains meanwhile." in _flat(ROOT / "docs" / "guide" / "motions.md")
+    posture = int(backstep.Status.posture)
+    for controller in ("adaptive-exact", "adaptive-nn"):
+        # the three-point turn drives (the tuner moves the gains), then rests at its last waypoint
+        log = backstep.simulate(MOTIONS / "three_point_turn.yaml", controller).log
+        resting = (log["status"].astype(int) & posture) != 0
+        first = int(np.argmax(resting))
+        assert 0 < first and resting[first:].all(), controller
+        for gain in ("k_y", "k_theta"):
+            assert np.ptp(log[gain][:first]) > 0, (controller, gain)  # tuned while driving
+            assert np.all(log[gain][first:] == log[gain][first]), (controller, gain)  # frozen at rest
+        # stopping at a pose rests from the start, a large error included: the gains never leave the initial ones
+        for scenario in ("stop_at_pose", "stop_at_pose_reverse"):
+            log = backstep.simulate(MOTIONS / f"{scenario}.yaml", controller).log
+            assert ((log["status"].astype(int) & posture) != 0).all(), (scenario, controller)
+            for gain in ("k_x", "k_y", "k_theta"):
+                assert np.all(log[gain] == log[gain][0]), (scenario, controller, gain)
