@@ -121,3 +121,16 @@ def test_the_adaptive_tuners_freeze_their_gains_while_the_posture_law_holds_the_
             assert ((log["status"].astype(int) & posture) != 0).all(), (scenario, controller)
             for gain in ("k_x", "k_y", "k_theta"):
                 assert np.all(log[gain] == log[gain][0]), (scenario, controller, gain)
+
+
+def test_the_motions_are_inert_on_the_paper_paths():
+    """'All of it is off or inert on the paper's paths': no posture law, no watchdog and no reversing on the
+    paper's four scenarios and circular_mismatch, every core controller (the 36 byte-identical logs were a
+    comparison with the code before the motions, which this test cannot rerun; this is what made them so)."""
+    assert "All of it is off or inert on the paper's paths" in _flat(ROOT / "docs" / "guide" / "motions.md")
+    inert = int(backstep.Status.posture) | BRAKING | HOLDING
+    for name in ("linear", "sinusoidal", "rectangular", "circular", "circular_mismatch"):
+        for controller in CONTROLLERS:
+            log = backstep.simulate(ROOT / "config" / "scenarios" / f"{name}.yaml", controller).log
+            assert not np.any(log["status"].astype(int) & inert), (name, controller)
+            assert np.all(log["v_r"] >= 0), (name, controller)
