@@ -109,7 +109,7 @@ TYPED_TEST(Kanayama, AccelerationRangeBoundsTheCommandRateEveryPeriod) {
       EXPECT_LE(rate, double(hi) + tol) << k;
       EXPECT_GE(rate, double(lo) - tol) << k;
       const bool at_range = std::abs(rate - double(hi)) < tol || std::abs(rate - double(lo)) < tol;
-      if (at_range) EXPECT_TRUE(has(st, Status::traction_limited)) << k;
+      if (at_range) { EXPECT_TRUE(has(st, Status::traction_limited)) << k; }
       at_hi = at_hi || std::abs(rate - double(hi)) < tol;
       at_lo = at_lo || std::abs(rate - double(lo)) < tol;
     }
