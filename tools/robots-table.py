@@ -16,7 +16,9 @@ computed torque with the torque limit; the adaptive learning rates stay the pape
 f^2 / s^2, as a gain f times the paper's on a path s times its size would want, the TurtleBots'
 adaptive runs stalled on the line). table: every controller of backstep.controller_types() on each of them, on the
 core's plant and on MuJoCo (backstep.mujoco.simulate, its MJCF generated from the same file),
-plus the fixed controller with the paper's gains unscaled where the robot's gains differ.
+plus the fixed controller with the paper's gains unscaled where the robot's gains differ, with
+the gains scaled (k_y / s^2, k_theta / s) where the robot keeps the paper's, and with the
+paper's wheel loop (kp 5, kd 0.02, torque_max 10): what retuning each robot needed.
 """
 
 from __future__ import annotations
@@ -118,14 +120,23 @@ def generate(check: bool = False) -> int:
 
 
 def _one(job):
-    robot, scenario, controller, engine, paper_gains = job
+    robot, scenario, controller, engine, variant = job
     import backstep
 
     path = REPO / "config" / "robots" / robot / f"{scenario}.yaml"
     overrides = {}
-    if paper_gains:
-        paper = yaml.safe_load((REPO / "config" / "scenarios" / f"{scenario}.yaml").read_text())
+    paper = yaml.safe_load((REPO / "config" / "scenarios" / f"{scenario}.yaml").read_text())
+    spec = yaml.safe_load((REPO / "config" / "robots" / f"{robot}.yaml").read_text())
+    s = spec["trajectory"]["speed"] / PAPER_SPEED
+    if variant == "paper gains":
         overrides = {f"controller.gains.{k}": v for k, v in paper["controller"]["gains"].items()}
+    elif variant == "gains scaled":
+        g = paper["controller"]["gains"]
+        overrides = {"controller.gains.k_y": g["k_y"] / s ** 2, "controller.gains.k_theta": g["k_theta"] / s}
+    elif variant == "paper wheel loop":
+        overrides = {f"controller.wheel_pd.{k}": v for k, v in paper["controller"]["wheel_pd"].items()
+                     if k in ("kp", "kd", "torque_max")}
+        overrides["plant.actuator.stall_torque"] = max(spec["plant"]["actuator"]["stall_torque"], 10.0)
     t0 = time.perf_counter()
     try:
         if engine == "mujoco":
@@ -151,12 +162,16 @@ def jobs():
     for robot in ROBOTS:
         spec = yaml.safe_load((REPO / "config" / "robots" / f"{robot}.yaml").read_text())
         differ = any(spec["controller"]["gains"][k] != PAPER_CIRCLE_GAINS[k] for k in PAPER_CIRCLE_GAINS)
+        scaled = spec["trajectory"]["speed"] != PAPER_SPEED
         for scenario in SCENARIOS:
             for engine in ("plant", "mujoco"):
                 for c in backstep.controller_types():
-                    out.append((robot, scenario, c, engine, False))
+                    out.append((robot, scenario, c, engine, ""))
                 if differ:
-                    out.append((robot, scenario, "fixed", engine, True))
+                    out.append((robot, scenario, "fixed", engine, "paper gains"))
+                elif scaled:
+                    out.append((robot, scenario, "fixed", engine, "gains scaled"))
+                out.append((robot, scenario, "fixed", engine, "paper wheel loop"))
     return out
 
 
@@ -184,7 +199,10 @@ def table(results: list) -> str:
              "(error below 5 cm for good) / max |torque| [N m]; *not converged* where that end error is above "
              "5 cm x s (s: the path's scale). The IAE scales with the path (a TurtleBot's paths are a "
              "quarter of the paper's): compare within a robot. \"fixed (paper gains)\" is the fixed "
-             "controller with the paper's gains unscaled, where the robot's own differ.", ""]
+             "controller with the paper's gains unscaled, where the robot's own differ; \"fixed (gains scaled)\" "
+             "with the paper's gains scaled with the path (k_y / s^2, k_theta / s), where the robot keeps the "
+             "paper's; \"fixed (paper wheel loop)\" with the paper's kp 5, kd 0.02, torque_max 10 (and a motor "
+             "of at least 10 N m).", ""]
     for robot in ROBOTS:
         spec = yaml.safe_load((REPO / "config" / "robots" / f"{robot}.yaml").read_text())
         s = spec["trajectory"]["speed"] / PAPER_SPEED
@@ -209,7 +227,7 @@ def table(results: list) -> str:
                     if r is not None and not paper:
                         total += 1
                         ok += converged(r, s)
-                name = f"{c} (paper gains)" if paper else c
+                name = f"{c} ({paper})" if paper else c
                 lines.append(f"| {scenario} | {name} | {cells[0]} | {cells[1]} |")
         lines += ["", f"{ok} of {total} runs with the robot's defaults converged.", ""]
     return "\n".join(lines) + "\n"
