@@ -3,7 +3,7 @@
 
     .venv/bin/python tools/robots-table.py generate          # config/robots/<robot>/<scenario>.yaml
     .venv/bin/python tools/robots-table.py check             # exit 1 if those files are not what generate writes
-    .venv/bin/python tools/robots-table.py table [--jobs 2]  # every controller, plant and MuJoCo: docs/results/robots.md
+    .venv/bin/python tools/robots-table.py table [--jobs 2]  # every controller, plant, MuJoCo: docs/results/robots.md
 
 generate: each robot file config/robots/<robot>.yaml (the cited numbers: robot, limits, wheel loop,
 motors, and the paper's circle scaled to the robot) and each of the paper's four scenarios
