@@ -54,7 +54,6 @@ def targets_of(paths: List[str], space_path: str) -> Tuple[List[str], Dict[str, 
             data = yaml.safe_load(f)
         if isinstance(data, dict) and "robot" in data and "trajectory" not in data:
             from ..sweep.spec import load_sweep
-            from .space import load_space
 
             sweep = load_sweep(_sweep_of(space_path))
             return [s.path for s in sweep.scenarios], {"robot": os.path.abspath(paths[0])}

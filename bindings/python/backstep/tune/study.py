@@ -256,8 +256,6 @@ def _recover(study: Any, space: Space, echo: Callable[[str], None]) -> None:
 
 
 def _ask(study: Any, space: Space) -> Any:
-    import optuna
-
     trial = study.ask()
     for p in space.params:
         trial.suggest_float(p.name, p.low, p.high, log=p.log)
@@ -267,7 +265,6 @@ def _ask(study: Any, space: Space) -> Any:
 def _execute(client: Any, study: Any, space: Space, runs: RunSet, nominal: Any, delay: float, todo: int,
              result: TuneResult, echo: Callable[[str], None], on_trial: Optional[Callable[[Any, int], None]],
              constraints: bool = True) -> None:
-    import optuna
     from distributed import wait
 
     [runs_future] = client.scatter([runs], broadcast=True)
