@@ -4,18 +4,12 @@
 #include <memory>
 
 #include "backstep/controller.hpp"
+#include "backstep/gain_tuner.hpp"
 #include "backstep/kanayama.hpp"
 #include "backstep/metrics.hpp"
 #include "backstep/trajectory.hpp"
 #include "backstep/wheel_pd.hpp"
 #include "common.hpp"
-
-#if __has_include("backstep/gain_tuner.hpp")
-#include "backstep/gain_tuner.hpp"
-#define BACKSTEP_HAS_GAIN_TUNER 1
-#else
-#define BACKSTEP_HAS_GAIN_TUNER 0
-#endif
 
 namespace backstep::python {
 namespace {
@@ -280,7 +274,6 @@ void bind_wheel_pd(py::module_& m) {
       "Saturate a torque pair at +-limit: (torque, saturated).");
 }
 
-#if BACKSTEP_HAS_GAIN_TUNER
 void bind_gain_tuner(py::module_& m) {
   bind_enum<GradientForm>(m, "GradientForm", false, "Which gradient the gain tuner follows.",
                           {{"paper", GradientForm::paper}, {"full", GradientForm::full}});
@@ -333,7 +326,6 @@ void bind_gain_tuner(py::module_& m) {
         py::arg("command_gain_sensitivity"), py::arg("cost_weights"), py::arg_v("form", GradientForm::full, "GradientForm.full"),
         "dJ/dalpha.");
 }
-#endif
 
 void bind_controllers(py::module_& m) {
   using PL = PhysicalLimits<S>;
@@ -475,9 +467,7 @@ void bind_control(py::module_& m) {
   bind_trajectories(m);
   bind_kanayama(m);
   bind_wheel_pd(m);
-#if BACKSTEP_HAS_GAIN_TUNER
   bind_gain_tuner(m);
-#endif
   bind_controllers(m);
   bind_metrics(m);
 }

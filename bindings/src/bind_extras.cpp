@@ -1,22 +1,15 @@
-// Optional parts of the core, bound when their headers are there: the
-// two-layer sigmoid network of the "adaptive-nn" controller (SigmoidNet, at
-// the sizes its DirectModel uses) and the direct model's parameters.
+// The two-layer sigmoid network of the "adaptive-nn" controller (SigmoidNet,
+// at the sizes its DirectModel uses) and the direct model's parameters.
 #include <string>
 
 #include "common.hpp"
 
-#if __has_include("backstep/sigmoid_net.hpp") && __has_include("backstep/direct_model.hpp")
 #include "backstep/direct_model.hpp"
 #include "backstep/sigmoid_net.hpp"
 #include "backstep/sigmoid_net_text.hpp"
-#define BACKSTEP_HAS_SIGMOID_NET 1
-#else
-#define BACKSTEP_HAS_SIGMOID_NET 0
-#endif
 
 namespace backstep::python {
 
-#if BACKSTEP_HAS_SIGMOID_NET
 namespace {
 
 using S = double;
@@ -98,14 +91,9 @@ void bind_sigmoid_net(py::module_& m) {
 }
 
 }  // namespace
-#endif
 
 void bind_extras(py::module_& m) {
-#if BACKSTEP_HAS_SIGMOID_NET
   bind_sigmoid_net(m);
-#endif
-  // >>> More optional parts of the core are bound here when they appear.
-  (void)m;
 }
 
 }  // namespace backstep::python

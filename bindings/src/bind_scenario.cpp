@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 #include "backstep/closed_loop_sensitivity.hpp"
@@ -14,10 +13,6 @@
 #include "backstep_io/output.hpp"
 #include "common.hpp"
 #include "run_handle.hpp"
-
-#if __has_include("backstep/gain_tuner.hpp")
-#include "backstep/gain_tuner.hpp"
-#endif
 
 namespace backstep::python {
 namespace {
@@ -30,35 +25,15 @@ using V2 = Vec2<S>;
 // (`overrides: controller.gains.k_yy: unknown key ...`), not the CLI's `--set`.
 constexpr const char* kPythonOverridesName = "overrides";
 
-// ---------------------------------------------------------------------------
-// Configuration sections that only some versions of the core have. Detected,
-// so the bindings build against the core as it is.
-#define BACKSTEP_HAS_MEMBER(member)                                                                   \
-  template <class T, class = void>                                                                   \
-  struct has_##member : std::false_type {};                                                          \
-  template <class T>                                                                                 \
-  struct has_##member<T, std::void_t<decltype(std::declval<T&>().member)>> : std::true_type {};
-BACKSTEP_HAS_MEMBER(adaptive)
-BACKSTEP_HAS_MEMBER(direct_model)
-BACKSTEP_HAS_MEMBER(nn_learning_rate)
-BACKSTEP_HAS_MEMBER(pretrain)
-BACKSTEP_HAS_MEMBER(direct_model_weights_text)
-#undef BACKSTEP_HAS_MEMBER
-
-/// The optional sections of controller: (their types are bound in bind_control / bind_extras).
+/// The adaptive controllers' sections of controller: (their types are bound in bind_control / bind_extras).
 template <class CC>
-void bind_optional_sections(py::class_<CC>& cc) {
-  if constexpr (has_adaptive<CC>::value)
-    cc.def_readwrite("adaptive", &CC::adaptive, "the gain tuner of the adaptive controllers (controller.adaptive)");
-  if constexpr (has_direct_model<CC>::value)
-    cc.def_readwrite("direct_model", &CC::direct_model, "the network of adaptive-nn (controller.direct_model)");
-  if constexpr (has_nn_learning_rate<CC>::value)
-    cc.def_readwrite("nn_learning_rate", &CC::nn_learning_rate, "adaptive-nn's learning rates [k_x, k_y, k_theta]");
-  if constexpr (has_pretrain<CC>::value)
-    cc.def_readwrite("pretrain", &CC::pretrain, "adaptive-nn: identify on the plant at construction when no weights");
-  if constexpr (has_direct_model_weights_text<CC>::value)
-    cc.def_readwrite("direct_model_weights_text", &CC::direct_model_weights_text,
-                     "adaptive-nn's start weights in SigmoidNet's text format ('' = pre-train)");
+void bind_adaptive_sections(py::class_<CC>& cc) {
+  cc.def_readwrite("adaptive", &CC::adaptive, "the gain tuner of the adaptive controllers (controller.adaptive)");
+  cc.def_readwrite("direct_model", &CC::direct_model, "the network of adaptive-nn (controller.direct_model)");
+  cc.def_readwrite("nn_learning_rate", &CC::nn_learning_rate, "adaptive-nn's learning rates [k_x, k_y, k_theta]");
+  cc.def_readwrite("pretrain", &CC::pretrain, "adaptive-nn: identify on the plant at construction when no weights");
+  cc.def_readwrite("direct_model_weights_text", &CC::direct_model_weights_text,
+                   "adaptive-nn's start weights in SigmoidNet's text format ('' = pre-train)");
 }
 
 /// controller.computed_torque, controller.nn_computed_torque and the
@@ -228,7 +203,7 @@ void bind_config(py::module_& m) {
   cc.def(py::init<>())
       .def_readwrite("type", &CC::type, "one of controller_types()")
       .def_readwrite("backstepping", &CC::backstepping, "gains, limits, wheel_pd (geometry: the nominal robot's)");
-  bind_optional_sections(cc);
+  bind_adaptive_sections(cc);
   bind_controller_sections(m, cc);
 
   bind_enum<Feedback>(m, "Feedback", false, "Where the controller's pose comes from.",
