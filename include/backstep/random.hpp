@@ -24,6 +24,26 @@ constexpr std::uint64_t mix64(std::uint64_t z) noexcept {
   return z ^ (z >> 31);
 }
 
+namespace detail {
+
+/// SplitMix64 as a sequential generator (Steele, Lea & Flood 2014; Vigna's
+/// splitmix64.c): state += γ, output mix64(state). Tiny, portable, the same
+/// stream everywhere: SigmoidNet's initialisation, the identification run's
+/// excitation, the tests' random inputs.
+struct SplitMix64 {
+  std::uint64_t state;
+  std::uint64_t next() noexcept {
+    state += 0x9e3779b97f4a7c15ULL;  // SplitMix64's increment γ
+    return mix64(state);
+  }
+  /// Uniform in [−1, 1), computed in double so float and double nets agree.
+  double symmetric() noexcept {
+    return double(next() >> 11) * 0x1.0p-52 - 1.0;
+  }
+};
+
+}  // namespace detail
+
 /// What a stream of random numbers is for; one stream per kind, so adding
 /// noise to one channel never changes another's.
 enum class RandomStream : std::uint64_t {

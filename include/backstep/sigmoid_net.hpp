@@ -28,6 +28,7 @@
 // sigmoid_net_text.hpp.
 #pragma once
 
+#include "backstep/random.hpp"
 #include "backstep/types.hpp"
 #include "backstep/vector_exp.hpp"
 
@@ -91,21 +92,6 @@ struct AffineMap {
 };
 
 namespace detail {
-
-/// splitmix64 (Steele, Lea, Flood 2014): tiny, portable, same stream everywhere.
-struct SplitMix64 {
-  std::uint64_t state;
-  std::uint64_t next() noexcept {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  /// Uniform in [−1, 1), computed in double so float and double nets agree.
-  double symmetric() noexcept {
-    return double(next() >> 11) * 0x1.0p-52 - 1.0;
-  }
-};
 
 /// The hidden layer of a sigmoid network: z = σ(b) = 1/(1+e^(−b)) and
 /// σ'(b) = z (1 − z). e^(−b) = +inf gives 0, e^(−b) = 0 gives 1, never NaN.
