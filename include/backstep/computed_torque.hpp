@@ -271,18 +271,14 @@ class FierroLewisNet {
     valid_ = false;
   }
 
-  /// b = V x̄, z = σ(b), y = W z̄; activations kept for `tune`. Real-time safe.
+  /// b = V x̄, z = σ(b), y = W z̄ (SigmoidNet's forward pass, detail::hidden_forward);
+  /// activations kept for `tune`. Real-time safe.
   Status forward(const Input& x) noexcept {
     valid_ = false;
     y_.setZero();
     if (!all_finite(x)) return Status::fault_invalid_input;
-    xbar_(0) = Scalar(1);
-    xbar_.template tail<In>() = x;
-    b_.noalias() = V_.lazyProduct(xbar_);
-    zbar_(0) = Scalar(1);
-    auto z = zbar_.template tail<Hidden>();
-    detail::sigmoid_layer<Scalar, Hidden>(b_, z, dsig_);
-    const Output y = W_.lazyProduct(zbar_);
+    Output y;
+    detail::hidden_forward<Scalar, In, Hidden, Out>(V_, W_, x, xbar_, b_, zbar_, dsig_, y);
     if (!all_finite(y)) return Status::fault_invalid_input;
     y_ = y;
     valid_ = true;

@@ -105,6 +105,24 @@ void sigmoid_layer(const Eigen::Matrix<Scalar, Hidden, 1>& b, Eigen::MatrixBase<
   dsig = (z.array() * (Scalar(1) - z.array())).matrix();
 }
 
+/// The forward pass up to the output layer's input, with the weights in
+/// SigmoidNet's layout (V: Hidden×(In+1), W: Out×(Hidden+1), column 0 the
+/// biases): x̄ = [1, x], b = V x̄, z̄ = [1, σ(b)], σ'(b) and a = W z̄.
+/// Shared by SigmoidNet and FierroLewisNet. Real-time safe.
+template <class Scalar, int In, int Hidden, int Out, class WV, class WW>
+void hidden_forward(const WV& V, const WW& W, const Eigen::Matrix<Scalar, In, 1>& x,
+                    Eigen::Matrix<Scalar, In + 1, 1>& xbar, Eigen::Matrix<Scalar, Hidden, 1>& b,
+                    Eigen::Matrix<Scalar, Hidden + 1, 1>& zbar, Eigen::Matrix<Scalar, Hidden, 1>& dsig,
+                    Eigen::Matrix<Scalar, Out, 1>& a) noexcept {
+  xbar(0) = Scalar(1);
+  xbar.template tail<In>() = x;
+  b.noalias() = V.lazyProduct(xbar);
+  zbar(0) = Scalar(1);
+  auto z = zbar.template tail<Hidden>();
+  sigmoid_layer<Scalar, Hidden>(b, z, dsig);
+  a.noalias() = W.lazyProduct(zbar);
+}
+
 }  // namespace detail
 
 /// Two-layer sigmoid network In → Hidden → Out (see the file comment).
@@ -280,13 +298,7 @@ class SigmoidNet {
       valid_ = false;
       return Status::fault_invalid_input;
     }
-    xbar_(0) = Scalar(1);
-    xbar_.template tail<In>() = x;
-    b_.noalias() = V_.lazyProduct(xbar_);
-    zbar_(0) = Scalar(1);
-    auto z = zbar_.template tail<Hidden>();
-    detail::sigmoid_layer<Scalar, Hidden>(b_, z, dsig_);
-    a_.noalias() = W_.lazyProduct(zbar_);
+    detail::hidden_forward<Scalar, In, Hidden, Out>(V_, W_, x, xbar_, b_, zbar_, dsig_, a_);
     if constexpr (Kind == OutputKind::linear) {
       y_ = a_;
     } else {
