@@ -97,3 +97,8 @@ endif()
 add_test(NAME doc_comments_cpp
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_comments.sh ${CMAKE_CURRENT_BINARY_DIR}/doc_comments)
 set_tests_properties(doc_comments_cpp PROPERTIES LABELS docs TIMEOUT 120)
+
+# Each header's `// Floor N` line: no include points up, and docs/development.md's table is current.
+find_program(BACKSTEP_PYTHON3 python3 REQUIRED)
+add_test(NAME floors COMMAND ${BACKSTEP_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/floors.py)
+set_tests_properties(floors PROPERTIES LABELS docs TIMEOUT 60)

@@ -1,4 +1,4 @@
-// The sensitivity the direct model learns, measured on the plant: how the
+// Floor 3: the sensitivity the direct model learns, measured on the plant: how the
 // pose increment over one control period responds to the command, through
 // the closed wheel loop and the dynamics (docs/theory.md section 8.3).
 //
