@@ -256,3 +256,25 @@ def test_a_missed_floor_is_penalised_and_never_the_best(tmp_path):
 
     assert [t.user_attrs["feasible"] for t in st.trials] == [False, True, True]
     assert best_trial(st, s).number == 1
+
+
+def test_pareto_front_and_cmaes(tmp_path, client):
+    import optuna
+
+    path = _files(tmp_path, SPACE.replace("objective: {min_success: 0.5, max_saturation: 0.5}",
+                                          "objective: {mode: pareto, weights: [1.0, 0.5]}"))
+    with pytest.raises(ValueError, match="cmaes optimises one objective"):
+        study.run_tune([CIRCLE], path, str(tmp_path / "c"), trials=2, client=client, sampler="cmaes",
+                       echo=lambda s: None)
+    assert not os.path.exists(tmp_path / "c")  # refused before anything is written
+    r = study.run_tune([CIRCLE], path, str(tmp_path / "p"), trials=5, client=client, echo=lambda s: None)
+    front = r.study.best_trials
+    assert front and all(len(t.values) == 2 for t in front)
+    assert load_fragment(r.best) in [t.user_attrs["gains"] for t in front]  # the chosen point is on the front
+    with open(r.report, encoding="utf-8") as f:
+        assert "## Pareto front" in f.read()
+    assert os.path.isfile(os.path.join(str(tmp_path / "p"), "figures", "pareto.png"))
+
+    r = study.run_tune([CIRCLE], _files(tmp_path), str(tmp_path / "cma"), trials=4, client=client,
+                       sampler="cmaes", echo=lambda s: None)
+    assert sum(t.state == optuna.trial.TrialState.COMPLETE for t in r.study.get_trials()) == 4

@@ -81,10 +81,14 @@ def _importance(study: Any, space: Space) -> Dict[str, float]:
 
     if len(_scored(study)) < 4 or len(space.params) < 2:
         return {}
+    import warnings
+
     try:
         ev = optuna.importance.PedAnovaImportanceEvaluator()
         target = (lambda t: t.values[0]) if space.objective.mode == "pareto" else None
-        return dict(optuna.importance.get_param_importances(study, evaluator=ev, target=target))
+        with warnings.catch_warnings():  # (its note that a target is minimised: it is, the IAE)
+            warnings.filterwarnings("ignore", message="PedAnovaImportanceEvaluator computes", category=UserWarning)
+            return dict(optuna.importance.get_param_importances(study, evaluator=ev, target=target))
     except (ValueError, RuntimeError, ZeroDivisionError):
         return {}
 
@@ -119,8 +123,9 @@ def _figures(study: Any, space: Space, best: Any, starts: List[Any], importance:
         feas = [bool(t.user_attrs.get("feasible", True)) for t in trials]
         ax.scatter([x for x, f in zip(xs, feas) if f], [y for y, f in zip(ys, feas) if f], s=12, color="#1f77b4",
                    label="trial (floors met)")
-        ax.scatter([x for x, f in zip(xs, feas) if not f], [y for y, f in zip(ys, feas) if not f], s=12,
-                   color="#d62728", marker="x", label="trial (a floor missed)")
+        if not all(feas):
+            ax.scatter([x for x, f in zip(xs, feas) if not f], [y for y, f in zip(ys, feas) if not f], s=12,
+                       color="#d62728", marker="x", label="trial (a floor missed)")
         if space.objective.mode == "iae" and trials:
             run, bx, by = math.inf, [], []
             for t in sorted(trials, key=lambda t: t.number):

@@ -168,6 +168,7 @@ def run_tune(targets: Sequence[str], space_path: str, out_dir: str, *, trials: i
     overrides = dict(overrides or {})
     targets = expand_targets(targets)
     space = load_space(space_path, targets, controller, overrides)
+    smp = _sampler(sampler, space, seed)  # (refuses cmaes with two objectives before DIR is touched)
     runs = make_run_set(space, targets, overrides)
     nominal = load_scenario(targets[0], {**overrides, "controller.type": space.controller})
     delay = float(nominal.sensors.delay) if space.delay is None else space.delay
@@ -203,7 +204,7 @@ def run_tune(targets: Sequence[str], space_path: str, out_dir: str, *, trials: i
 
         storage = _storage(out_dir)
         study = optuna.create_study(study_name=STUDY_NAME, storage=storage, load_if_exists=True,
-                                    directions=space.objective.directions, sampler=_sampler(sampler, space, seed))
+                                    directions=space.objective.directions, sampler=smp)
         result.study = study
         _recover(study, space, echo)
         if not study.trials:
