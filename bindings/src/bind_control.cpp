@@ -227,16 +227,20 @@ void bind_kanayama(py::module_& m) {
 void bind_wheel_pd(py::module_& m) {
   using P = WheelPdParams<S>;
   const P dp{};
-  py::class_<P>(m, "WheelPdParams", "The PD wheel-speed loop: tau = K_P e_c + K_D de_c/dt, saturated.")
-      .def(py::init([](const V2& kp, const V2& kd, S derivative_filter, S torque_max, bool curvature_keeping) {
-             P p{kp, kd, derivative_filter, torque_max, curvature_keeping};
+  py::class_<P>(m, "WheelPdParams",
+                "The wheel-speed loop: tau = K_P e_c + K_D de_c/dt (+ K_I int e_c dt, conditional anti-windup), saturated.")
+      .def(py::init([](const V2& kp, const V2& kd, S derivative_filter, S torque_max, bool curvature_keeping,
+                       const V2& ki) {
+             P p{kp, kd, derivative_filter, torque_max, curvature_keeping, ki};
              check(p.validate());
              return p;
            }),
            py::arg_v("kp", dp.kp, describe_vector(dp.kp)), py::arg_v("kd", dp.kd, describe_vector(dp.kd)), py::arg("derivative_filter") = dp.derivative_filter,
-           py::arg("torque_max") = dp.torque_max, py::arg("curvature_keeping") = dp.curvature_keeping)
+           py::arg("torque_max") = dp.torque_max, py::arg("curvature_keeping") = dp.curvature_keeping,
+           py::arg_v("ki", dp.ki, describe_vector(dp.ki)))
       .def_readwrite("kp", &P::kp, "K_P [N m s/rad], right, left")
       .def_readwrite("kd", &P::kd, "K_D [N m s^2/rad], right, left")
+      .def_readwrite("ki", &P::ki, "K_I [N m/rad], right, left (0: the PD loop)")
       .def_readwrite("derivative_filter", &P::derivative_filter, "T_f [s]")
       .def_readwrite("torque_max", &P::torque_max, "per-wheel |tau| limit [N m]")
       .def_readwrite("curvature_keeping", &P::curvature_keeping, "scale both torques together when one saturates")

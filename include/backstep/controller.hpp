@@ -178,6 +178,7 @@ class BacksteppingCore {
       return fail(out, sp);
     }
     out.torque = physical_.clip(pd_out_.torque, s);
+    pd_.limited(pd_out_.torque, out.torque);  // the traction limits clipped it: no windup
     out.command = kin_.command;
     out.error = kin_.error;
     out.gains = gains;

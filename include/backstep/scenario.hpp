@@ -254,6 +254,7 @@ BacksteppingParams<Scalar> backstepping_params(const ScenarioConfig& s) {
                Scalar(b.posture.position_tolerance), Scalar(b.posture.heading_tolerance)};
   p.wheel_pd.kp = detail::cast2<Scalar>(b.wheel_pd.kp);
   p.wheel_pd.kd = detail::cast2<Scalar>(b.wheel_pd.kd);
+  p.wheel_pd.ki = detail::cast2<Scalar>(b.wheel_pd.ki);
   p.wheel_pd.derivative_filter = Scalar(b.wheel_pd.derivative_filter);
   p.wheel_pd.torque_max = Scalar(b.wheel_pd.torque_max);
   p.wheel_pd.curvature_keeping = b.wheel_pd.curvature_keeping;
@@ -357,6 +358,7 @@ inline std::string pretraining_key(const ScenarioConfig& s) {
   const WheelPdParams<double>& pd = s.controller.backstepping.wheel_pd;
   put_matrix_bytes(key, pd.kp);
   put_matrix_bytes(key, pd.kd);
+  put_matrix_bytes(key, pd.ki);
   put_bytes(key, pd.derivative_filter);
   put_bytes(key, pd.torque_max);
   put_bytes(key, pd.curvature_keeping);

@@ -63,6 +63,8 @@ const char* unsupported(const ScenarioConfig& s, const std::string& type) {
   const TorqueDisturbance<double>& d = plant_params<double>(s).disturbance;
   if (d.noisy() || d.stepped()) return "torque noise and torque steps run in the scalar core";
   if (plant_params<double>(s).actuator.active()) return "motor models (plant.actuator.*) run in the scalar core";
+  if (s.controller.backstepping.wheel_pd.integrating())
+    return "the wheel loop's integral action (controller.wheel_pd.ki) runs in the scalar core";
   if (s.controller.backstepping.physical.enabled)
     return "the traction and tipping limits (controller.limits.physical) run in the scalar core";
   if (s.controller.latency_compensation.delay > 0 || s.controller.pose_filter.time_constant > 0)

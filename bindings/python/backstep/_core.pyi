@@ -804,9 +804,9 @@ class KanayamaController:
         """
 class WheelPdParams:
     """
-    The PD wheel-speed loop: tau = K_P e_c + K_D de_c/dt, saturated.
+    The wheel-speed loop: tau = K_P e_c + K_D de_c/dt (+ K_I int e_c dt, conditional anti-windup), saturated.
     """
-    def __init__(self, kp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [5, 5], kd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.02, 0.02], derivative_filter: typing.SupportsFloat | typing.SupportsIndex = 0.02, torque_max: typing.SupportsFloat | typing.SupportsIndex = 10.0, curvature_keeping: bool = True) -> None:
+    def __init__(self, kp: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [5, 5], kd: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0.02, 0.02], derivative_filter: typing.SupportsFloat | typing.SupportsIndex = 0.02, torque_max: typing.SupportsFloat | typing.SupportsIndex = 10.0, curvature_keeping: bool = True, ki: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = [0, 0]) -> None:
         ...
     def validate(self) -> None:
         """
@@ -835,6 +835,14 @@ class WheelPdParams:
         """
     @kd.setter
     def kd(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
+        ...
+    @property
+    def ki(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        """
+        K_I [N m/rad], right, left (0: the PD loop)
+        """
+    @ki.setter
+    def ki(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> None:
         ...
     @property
     def kp(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
