@@ -104,7 +104,7 @@ def test_the_watchdog_brakes_stops_and_holds_where_the_motions_guide_says():
 
 
 def test_the_adaptive_tuners_freeze_their_gains_while_the_posture_law_holds_the_stop():
-    assert "The adaptive tuners freeze their gains meanwhile." in _flat(ROOT / "docs" / "guide" / "motions.md")
+    assert "The adaptive tuners freeze their gains meanwhile" in _flat(ROOT / "docs" / "guide" / "motions.md")
     posture = int(backstep.Status.posture)
     for controller in ("adaptive-exact", "adaptive-nn"):
         # the three-point turn drives (the tuner moves the gains), then rests at its last waypoint
