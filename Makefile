@@ -10,7 +10,7 @@ WERROR ?= $(if $(CI),ON,OFF)
 # The exact PyPI versions every pip install of the makefiles takes (tools/pydeps.py, `make lock`).
 LOCK ?= requirements/lock.txt
 
-# Debian packages the build needs (see README "Dependencies").
+# Debian packages the build needs (docs/guide/dependencies.md; versions: requirements/debian.txt).
 APT_PACKAGES := cmake ninja-build g++ ccache libeigen3-dev libyaml-cpp-dev libcli11-dev \
                 nlohmann-json3-dev libgtest-dev
 

@@ -1,4 +1,4 @@
-# The documentation (README "Documentation"): docs/theory.md is read as it is;
+# The documentation (README's links, docs/development.md): docs/theory.md is read as it is;
 # the API reference is built.
 #
 #   make docs        the C++ reference (Doxygen, from the headers' doc comments)

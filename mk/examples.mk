@@ -1,4 +1,4 @@
-# The examples (README "Examples"), built and run by `make test`:
+# The examples (docs/guide/examples.md), built and run by `make test`:
 #   examples/embed/       ctest example_embed: installs backstep into a prefix,
 #                         builds the example against it with find_package, runs it
 #   examples/python/      tests/python/test_examples.py runs both scripts

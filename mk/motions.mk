@@ -1,6 +1,6 @@
 # The motions a robot really makes (issue 13): reversing, cusps, stopping at
 # a pose, a blackout. `make motions` runs every controller on every scenario
-# of config/motions/ and writes the README's table to out/motions/table.md.
+# of config/motions/ and writes docs/results/motions.md's table to out/motions/table.md.
 
 .PHONY: motions
 

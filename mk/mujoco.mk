@@ -2,7 +2,7 @@
 #
 #   make mujoco-install   MuJoCo from PyPI into .venv (the package's [mujoco] extra); `make test`
 #                         and `make demo` need it (tests/python/test_mujoco.py, report.md's MuJoCo section)
-#   make mujoco-report    every MuJoCo figure of the README -> out/mujoco/report.md, mujoco.json, *.png
+#   make mujoco-report    every figure of docs/results/mujoco.md -> out/mujoco/report.md, mujoco.json, *.png
 #                         (open loop by timestep, the closed-loop table, friction sweep, payloads,
 #                         the hand-written robot of config/robots/); about 5 minutes on 2 cores
 #

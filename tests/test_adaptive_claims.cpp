@@ -1,4 +1,4 @@
-// The comparison's claims (README "Where the paper's claims hold and where
+// The comparison's claims (docs/results/comparison.md, "Where the paper's claims hold and where
 // they do not"), measured on the paper's scenarios. The bounds are the
 // claims as the README words them; the table figures themselves are held
 // to their printed digits by test_readme_figures.

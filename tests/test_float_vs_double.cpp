@@ -3,7 +3,7 @@
 // that also converges. Each paper scenario (and circular_mismatch) runs in
 // both; compared per row (position), and at the end (gains, weights).
 //
-// The tolerances are the claim (README "Results"): every row's position
+// The tolerances are the claim (docs/results/comparison.md, "Results"): every row's position
 // within 1 mm of double's (2 % of the 5 cm reach band), the final gains
 // within 0.1 %, the networks' weights within 1 % (Frobenius norm of the
 // difference over that of double's; measured worst 0.25 %, nn-computed-torque

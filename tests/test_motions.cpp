@@ -440,9 +440,8 @@ TEST(MotionsWatchdog, EveryControllerBrakesToRestAndTracksAgain) {
     EXPECT_LT(distance, v_brake * v_brake / (2 * a) + v_brake * s.control_period) << type;
     EXPECT_LT(std::abs(last_v), 0.02) << type;
     const Vec3<double> e = Simulation<double>::true_error(log.back());
-    // Tracks again. Not pure pursuit: its clock counts valid steps only, so
-    // after the blackout it follows the path 0.5 s behind (README, the peers).
-    if (!is_pure_pursuit(type)) { EXPECT_LT(std::hypot(e[0], e[1]), 0.05) << type; }
+    // Tracks again, pure pursuit too (its path window follows the reference's time).
+    EXPECT_LT(std::hypot(e[0], e[1]), 0.05) << type;
   }
 }
 

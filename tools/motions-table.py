@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The table of README "Motions a robot really makes" (issue 13): every
+"""The table of docs/results/motions.md (issue 13): every
 controller on every scenario of config/motions/, from the CLI's log and
 metrics. Converged: the final true pose error within 1 cm and 1 degree.
 

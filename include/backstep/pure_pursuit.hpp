@@ -76,7 +76,7 @@ namespace backstep {
 /// The law's settings (config: controller.pure_pursuit.*). Defaults are
 /// Nav2's (whose desired speed, 0.5 m/s, is the paper scenarios' too)
 /// except the lookahead, tuned for this robot on the paper's four
-/// scenarios (README "The peers"): Nav2's t_L = 1.5 s, L in [0.3, 0.9] m
+/// scenarios (docs/guide/peers.md): Nav2's t_L = 1.5 s, L in [0.3, 0.9] m
 /// gives a 2.3× larger position IAE here, from the corner cutting of a
 /// long lookahead and a slow approach to the path from the start offsets.
 template <class Scalar>

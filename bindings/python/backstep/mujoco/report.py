@@ -7,7 +7,7 @@ Two users:
   controllers x gain sets and an overlay figure per scenario;
   report.render_report adds :func:`render_section`'s lines.
 - ``make mujoco-report`` (``python -m backstep.mujoco.report --out out/mujoco``):
-  everything of the README's MuJoCo section: open-loop agreement by timestep,
+  every figure of docs/results/mujoco.md: open-loop agreement by timestep,
   the closed-loop table, a floor-friction sweep, payloads that move the centre
   of mass, and the hand-written robot of config/robots/.
 """
@@ -375,7 +375,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from .model import static_normal_forces
 
     p = argparse.ArgumentParser(prog="python -m backstep.mujoco.report",
-                                description="The README's MuJoCo figures: open loop, closed loop, friction, payload.")
+                                description="The MuJoCo figures of docs/results/mujoco.md: open loop, closed loop, friction, payload.")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--config", default="config/paper.yaml")
     p.add_argument("--jobs", type=int, default=2)
