@@ -12,7 +12,10 @@ pkgs=$(make -pn -f Makefile 2>/dev/null \
   echo "# figures were measured with ($(. /etc/os-release && echo "$PRETTY_NAME"), $(date -u +%F)). install-deps.sh"
   echo "# says when an installed version differs. Regenerate: tools/debian-versions.sh"
   for p in $(tr ' ' '\n' <<<"$pkgs" | grep -v '^$' | sort -u); do
-    printf '%s %s\n' "$p" "$(dpkg-query -W -f='${Version}' "$p" 2>/dev/null || echo 'not-installed')"
+    v=$( (dpkg-query -W -f='${db:Status-Abbrev} ${Version}' "$p" 2>/dev/null || true) | awk '$1 == "ii" {print $2}')
+    # Not installed when this ran: the version apt would install (Debian 12's candidate).
+    [ -n "$v" ] || v="$(apt-cache policy "$p" 2>/dev/null | awk '/Candidate:/ {print $2}')  # candidate, not installed here"
+    printf '%s %s\n' "$p" "$v"
   done
 } > requirements/debian.txt
 cat requirements/debian.txt
