@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Install the Debian packages named on the command line that are missing.
+# Install the Debian packages named on the command line that are missing
+# (NAME, or NAME:ARCH for another architecture's, as multiarch names them).
 # Needs root (or sudo) only when something is missing. Afterwards, a package
 # whose installed version is not the one requirements/debian.txt names (the
 # version the figures were measured with) is said, not refused: Debian 12
@@ -18,8 +19,17 @@ if [ ${#missing[@]} -gt 0 ]; then
     SUDO=sudo
   fi
   export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  # A package of another architecture (libgtest-dev:arm64, mk/arm64.mk): Debian multiarch
+  # installs it once dpkg knows the architecture (the update below then reads its lists).
+  for pkg in "${missing[@]}"; do
+    arch=${pkg##*:}
+    [ "$arch" != "$pkg" ] || continue
+    [ "$arch" = "$(dpkg --print-architecture)" ] && continue
+    dpkg --print-foreign-architectures | grep -qx "$arch" || $SUDO dpkg --add-architecture "$arch"
+  done
+  # Another apt-get (a background CI stage, another make target) holds dpkg's lock: wait for it.
+  $SUDO apt-get -o DPkg::Lock::Timeout=1200 update -qq
+  $SUDO apt-get -o DPkg::Lock::Timeout=1200 install -y -qq --no-install-recommends "${missing[@]}"
 fi
 [ -f "$versions" ] || exit 0
 for pkg in "$@"; do
