@@ -35,6 +35,6 @@ fi
 for pkg in "$@"; do
   measured=$(awk -v p="$pkg" '$1 == p {print $2}' "$versions")
   [ -n "$measured" ] || continue
-  have=$(dpkg-query -W -f='${Version}' "$pkg" 2>/dev/null || true)
+  have=$(dpkg-query -W -f='${Version}\n' "$pkg" 2>/dev/null | head -1 || true)  # (one line per architecture installed)
   [ "$have" = "$measured" ] || echo "install-deps: note: $pkg $have installed; the figures were measured with $measured (requirements/debian.txt)"
 done
