@@ -28,7 +28,12 @@ PIP_INSTALL = $(PIP) install -q $(PIP_LOCK)
 # The requirement strings of pyproject.toml's groups (core, build, or an extra), shell-quoted.
 reqs = $(shell python3 tools/pydeps.py reqs $(1))
 PY_BUILD_DIR ?= build-python
-PYTEST_RUN = BACKSTEP_TEST_STRICT=1 BACKSTEP_BUILD_DIR=$(abspath $(BUILD)) $(PY) -m pytest -W error -q -p no:cacheprovider tests/python
+# pytest on every core (pytest-xdist), each test file whole on one worker: a file's module-scoped
+# fixtures (a figure's runs, a sweep, a cluster) are then computed once, as in a serial run.
+# PYTEST_JOBS=0 runs it in this process (a debugger, -x, -s).
+PYTEST_JOBS ?= $(JOBS)
+PYTEST_RUN = BACKSTEP_TEST_STRICT=1 BACKSTEP_BUILD_DIR=$(abspath $(BUILD)) $(PY) -m pytest -W error -q -p no:cacheprovider \
+  -n $(PYTEST_JOBS) --dist loadfile tests/python
 PY_DEPS_STAMP := $(VENV)/.backstep-deps
 PY_STAMP := $(VENV)/.backstep-installed
 PY_SOURCES := pyproject.toml CMakeLists.txt \

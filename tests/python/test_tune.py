@@ -278,3 +278,50 @@ def test_pareto_front_and_cmaes(tmp_path, client):
     r = study.run_tune([CIRCLE], _files(tmp_path), str(tmp_path / "cma"), trials=4, client=client,
                        sampler="cmaes", echo=lambda s: None)
     assert sum(t.state == optuna.trial.TrialState.COMPLETE for t in r.study.get_trials()) == 4
+
+
+def test_a_killed_worker_loses_no_trial(tmp_path):
+    """A worker process SIGKILLed in the middle of the study (its task running, or its result not yet
+    fetched): the nanny starts a new one, Dask runs the task again, and every trial is scored, with the
+    score its gains give when scored again in this process."""
+    import signal
+    import time
+
+    import optuna
+    from distributed import Client
+
+    from backstep.sweep.engine import local_cluster
+
+    path = _files(tmp_path, SPACE.replace("samples: 2", "samples: 8"), SWEEP.replace("duration: 4", "duration: 12"))
+    out = str(tmp_path / "study")
+    killed = []
+
+    with local_cluster(2, dashboard=None) as cluster, Client(cluster) as c:
+        def kill_one(trial, n):
+            if killed or n != 2:
+                return
+            mine = lambda keys: [k for k in keys if str(k).startswith("backstep-tune-")]  # noqa: E731
+            for _ in range(200):  # a worker that runs one of the study's tasks, else one that holds a result
+                busy = [w for w, keys in c.processing().items() if mine(keys)]
+                busy = busy or [w for w, keys in c.has_what().items() if mine(keys)]
+                if busy:
+                    pid = c.run(os.getpid, workers=[busy[0]])[busy[0]]
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                    return
+                time.sleep(0.005)
+            raise AssertionError("no worker held a task of the study to kill")
+
+        r = study.run_tune([CIRCLE], path, out, trials=6, client=c, echo=lambda s: None, report=False,
+                           on_trial=kill_one)
+        assert len(killed) == 1
+        c.wait_for_workers(2, timeout=60)  # the nanny replaced it
+        assert killed[0] not in c.run(os.getpid).values()
+
+    trials = r.study.get_trials()
+    assert r.trials_run == 6 and len(trials) == 6
+    assert all(t.state == optuna.trial.TrialState.COMPLETE for t in trials), [t.user_attrs.get("fail_reason")
+                                                                               for t in trials]
+    for t in trials:  # nothing lost or changed by the kill: each score is its gains' score
+        again = objective.score(r.runs, t.user_attrs["gains"])
+        assert again.ok and again.iae == t.user_attrs["score"]["iae"]

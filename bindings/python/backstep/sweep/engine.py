@@ -85,8 +85,11 @@ def local_cluster(workers: Optional[int] = None, dashboard: Union[str, None] = "
 
 
 @contextlib.contextmanager
-def _connect(workers: Optional[int], scheduler: Optional[str], client: Any, echo: Callable[[str], None]) -> Iterator[
-        Any]:
+def connect(workers: Optional[int], scheduler: Optional[str], client: Any, echo: Callable[[str], None],
+            who: str = "sweep", **cluster: Any) -> Iterator[Any]:
+    """A Dask client for a study: `client` itself when given, else one on `scheduler` (or
+    $DASK_SCHEDULER_ADDRESS), else on a LocalCluster of `workers` processes (local_cluster(**cluster)),
+    closed when the block ends. `who` names the command in the one line it echoes."""
     if client is not None:
         yield client
         return
@@ -94,11 +97,11 @@ def _connect(workers: Optional[int], scheduler: Optional[str], client: Any, echo
 
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
     if address:
-        echo(f"sweep: connecting to the Dask scheduler at {address}")
+        echo(f"{who}: connecting to the Dask scheduler at {address}")
         with Client(address, timeout="30s") as c:
             yield c
         return
-    with local_cluster(workers) as cluster, Client(cluster) as c:
+    with local_cluster(workers, **cluster) as cluster_, Client(cluster_) as c:
         yield c
 
 
@@ -299,7 +302,7 @@ def run_sweep(sweep: Union[str, "os.PathLike[str]", SweepSpec], out_dir: Union[s
             echo(f"sweep: resuming: {plan.runs - n_todo} runs done, computing the other {n_todo}")
         if todo:
             started = now()
-            with _connect(workers, scheduler, client, echo) as c:
+            with connect(workers, scheduler, client, echo) as c:
                 result.workers = _check_workers(c, plan, echo)
                 result.dashboard = getattr(c, "dashboard_link", None)
                 where = "local cluster" if client is None and not (scheduler or os.environ.get(

@@ -29,7 +29,12 @@ import numpy as np
 
 from .. import _core
 from .expressions import Expression, ExpressionError
-from .yaml_lines import KeyPath, Lines, YamlError, format_key, load_with_lines
+from .file_errors import Reader
+from .file_errors import closest as _closest
+from .file_errors import raise_at as _raise
+from .file_errors import show as _show
+from .file_errors import where as _where
+from .yaml_lines import KeyPath, Lines, YamlError, load_with_lines
 
 __all__ = ["SweepSpec", "Category", "Parameter", "Criterion", "ControllerSpec", "ScenarioSpec", "load_sweep",
            "evaluate", "ROBOT_FIELDS", "base_names", "DISTRIBUTIONS", "MAX_RUNS", "PLAN_BYTES_PER_RUN",
@@ -235,87 +240,12 @@ def check_run_count(spec: "SweepSpec", fail: Any = None, available: Optional[flo
                                        f"of memory, more than the {_bytes(available)} this process has available")
 
 
-def _where(path: str, lines: Lines, key: KeyPath) -> str:
-    k = tuple(key)
-    while k and k not in lines:
-        k = k[:-1]
-    line = lines.get(k, 0)
-    return f"{path}:{line}" if line else path
-
-
-def _raise(path: str, lines: Lines, key: KeyPath, message: str) -> NoReturn:
-    k = format_key(key)
-    text = f"{_where(path, lines, key)}: {k + ': ' if k else ''}{message}"
-    e = _core.ConfigError(text)
-    k_line = tuple(key)
-    while k_line and k_line not in lines:
-        k_line = k_line[:-1]
-    e.file, e.line, e.key, e.detail = path, lines.get(k_line, 0), k, message
-    raise e
-
-
-class _Reader:
-    """Typed access to the parsed file; every failure names file, line and key."""
+class _Reader(Reader):
+    """A sweep file's reader: also knows the run count a grid may not exceed."""
 
     def __init__(self, path: str, lines: Lines, max_runs: int = MAX_RUNS):
-        self.path, self.lines, self.max_runs = path, lines, max_runs
-
-    def fail(self, key: KeyPath, message: str) -> NoReturn:
-        _raise(self.path, self.lines, key, message)
-
-    def mapping(self, value: Any, key: KeyPath, allowed: Sequence[str], required: Sequence[str] = ()) -> Mapping:
-        if not isinstance(value, Mapping):
-            self.fail(key, f"expected a map with {', '.join(allowed)}, got {_show(value)}")
-        for k in value:
-            if k not in allowed:
-                close = _closest(str(k), allowed)
-                self.fail(key + (k,), "unknown key" + (f"; did you mean {close}?" if close else
-                                                        f"; expected one of {', '.join(allowed)}"))
-        for k in required:
-            if k not in value:
-                self.fail(key, f"missing key {k!r}")
-        return value
-
-    def number(self, value: Any, key: KeyPath, what: str = "a number", check: Any = None) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.fail(key, f"expected {what}, got {_show(value)}")
-        if check is not None and not check(value):
-            self.fail(key, f"= {value!r}: expected {what}")
-        return float(value)
-
-    def integer(self, value: Any, key: KeyPath, what: str, check: Any = None) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(key, f"expected {what} (an integer), got {_show(value)}")
-        if check is not None and not check(value):
-            self.fail(key, f"= {value!r}: expected {what}")
-        return int(value)
-
-    def string(self, value: Any, key: KeyPath, what: str = "a string") -> str:
-        if not isinstance(value, str):
-            self.fail(key, f"expected {what}, got {_show(value)}")
-        return value
-
-    def numbers(self, value: Any, key: KeyPath, what: str, count: Optional[int] = None) -> Tuple[float, ...]:
-        if not isinstance(value, list) or not value or (count is not None and len(value) != count):
-            self.fail(key, f"expected {what}, got {_show(value)}")
-        return tuple(self.number(v, key + (i,), "a number") for i, v in enumerate(value))
-
-
-def _show(value: Any) -> str:
-    if isinstance(value, Mapping):
-        return "a map"
-    if isinstance(value, list):
-        return f"a list of {len(value)}"
-    if value is None:
-        return "nothing (null)"
-    return f"{type(value).__name__} {value!r}"
-
-
-def _closest(name: str, options: Sequence[str]) -> Optional[str]:
-    import difflib
-
-    m = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
-    return m[0] if m else None
+        super().__init__(path, lines)
+        self.max_runs = max_runs
 
 
 # -- templates: override values with expressions -------------------------------------------------------------

@@ -43,7 +43,10 @@ from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple
 import numpy as np
 
 from .. import _core
-from ..sweep.yaml_lines import KeyPath, Lines, YamlError, format_key, load_with_lines
+from ..sweep.file_errors import Reader as _Reader
+from ..sweep.file_errors import raise_at as _raise
+from ..sweep.file_errors import show as _show
+from ..sweep.yaml_lines import KeyPath, Lines, YamlError, load_with_lines
 
 __all__ = ["Space", "Param", "RunSpec", "Objective", "load_space", "wheel_margin", "wheel_modes", "DAMPING_KEY",
            "K_Y_KEY", "KP_KEY", "KD_KEY"]
@@ -131,32 +134,6 @@ class Space:
         return out
 
 
-def _where(path: str, lines: Lines, key: KeyPath) -> Tuple[str, int]:
-    k = tuple(key)
-    while k and k not in lines:
-        k = k[:-1]
-    line = lines.get(k, 0)
-    return (f"{path}:{line}" if line else path), line
-
-
-def _raise(path: str, lines: Lines, key: KeyPath, message: str) -> NoReturn:
-    where, line = _where(path, lines, key)
-    k = format_key(key)
-    e = _core.ConfigError(f"{where}: {k + ': ' if k else ''}{message}")
-    e.file, e.line, e.key, e.detail = path, line, k, message
-    raise e
-
-
-def _show(value: Any) -> str:
-    if isinstance(value, Mapping):
-        return "a map"
-    if isinstance(value, list):
-        return f"a list of {len(value)}"
-    if value is None:
-        return "nothing (null)"
-    return f"{type(value).__name__} {value!r}"
-
-
 def _number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
@@ -206,35 +183,6 @@ def wheel_margin(robot: Any, kp: float, kd: float, tf: float, period: float, del
 
 
 # -- the file -------------------------------------------------------------------------------------------------
-
-class _Reader:
-    def __init__(self, path: str, lines: Lines):
-        self.path, self.lines = path, lines
-
-    def fail(self, key: KeyPath, message: str) -> NoReturn:
-        _raise(self.path, self.lines, key, message)
-
-    def mapping(self, value: Any, key: KeyPath, allowed: Sequence[str], required: Sequence[str] = ()) -> Dict:
-        if not isinstance(value, Mapping):
-            self.fail(key, f"expected a map with {', '.join(allowed)}, got {_show(value)}")
-        for k in value:
-            if k not in allowed:
-                import difflib
-
-                close = difflib.get_close_matches(str(k), list(allowed), n=1, cutoff=0.6)
-                self.fail(key + (k,), f"unknown key{'; did you mean ' + close[0] + '?' if close else ''}; "
-                                      f"expected one of {', '.join(allowed)}")
-        for k in required:
-            if k not in value:
-                self.fail(key, f"missing key {k!r}")
-        return dict(value)
-
-    def number(self, value: Any, key: KeyPath, what: str, ok: Any = None) -> float:
-        if not _number(value) or (ok is not None and not ok(value)):
-            self.fail(key, f"= {value!r}: expected {what}" if _number(value) else f"expected {what}, got "
-                                                                                   f"{_show(value)}")
-        return float(value)
-
 
 def _param(r: _Reader, key: str, value: Any, k: KeyPath) -> Param:
     line = r.lines.get(k, 0)

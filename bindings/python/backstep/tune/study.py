@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, Iterator, List, Mapping, Optional, Sequence
 
 from .. import _core
+from ..sweep.engine import connect
 from .objective import RunSet, Score, make_run_set, score
 from .space import KD_KEY, KP_KEY, Space, load_space, wheel_margin
 
@@ -98,26 +99,6 @@ def _locked(out_dir: str) -> Iterator[None]:
         except OSError:
             raise TuneError(f"{out_dir}: another tune is writing this directory") from None
         yield
-
-
-@contextlib.contextmanager
-def _connect(workers: Optional[int], scheduler: Optional[str], client: Any, echo: Callable[[str], None]) -> Iterator[
-        Any]:
-    if client is not None:
-        yield client
-        return
-    from distributed import Client
-
-    from ..sweep.engine import local_cluster
-
-    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    if address:
-        echo(f"tune: connecting to the Dask scheduler at {address}")
-        with Client(address, timeout="30s") as c:
-            yield c
-        return
-    with local_cluster(workers, dashboard=None) as cluster, Client(cluster) as c:
-        yield c
 
 
 def _storage(out_dir: str) -> Any:
@@ -218,7 +199,7 @@ def run_tune(targets: Sequence[str], space_path: str, out_dir: str, *, trials: i
             echo(f"tune: resuming: {done} trials scored, {max(todo, 0)} to go")
         t0 = time.perf_counter()
         if todo > 0:
-            with _connect(workers, scheduler, client, echo) as c:
+            with connect(workers, scheduler, client, echo, who="tune", dashboard=None) as c:
                 info = c.scheduler_info()
                 if not info.get("workers"):
                     c.wait_for_workers(1, timeout=120)
@@ -263,16 +244,29 @@ def _ask(study: Any, space: Space) -> Any:
     return trial
 
 
+# A trial whose task Dask cancels (a worker killed when no replica of the scattered run set or of the
+# task's state survived it) is submitted again, on a fresh scatter, up to this many times.
+RESUBMITS = 3
+
+
 def _execute(client: Any, study: Any, space: Space, runs: RunSet, nominal: Any, delay: float, todo: int,
              result: TuneResult, echo: Callable[[str], None], on_trial: Optional[Callable[[Any, int], None]],
              constraints: bool = True) -> None:
     from distributed import wait
+    from distributed.client import FuturesCancelledError
 
-    [runs_future] = client.scatter([runs], broadcast=True)
+    runs_ref = client.scatter([runs], broadcast=True)
     inflight: Dict[Any, Any] = {}  # future -> trial
+    resubmitted: Dict[int, int] = {}  # trial number -> times
     asked = 0
     slots = max(1, result.workers)
     best = math.inf
+
+    def submit(trial: Any) -> None:
+        f = client.submit(score, runs_ref[0], trial.user_attrs["gains"], pure=False,
+                          key=f"backstep-tune-{trial.number}-{os.getpid()}-{time.time_ns()}")
+        inflight[f] = trial
+
     try:
         while result.trials_run < todo:
             while asked < todo and len(inflight) < slots:
@@ -287,17 +281,24 @@ def _execute(client: Any, study: Any, space: Space, runs: RunSet, nominal: Any, 
                     if on_trial:
                         on_trial(trial, result.trials_run)
                     continue
-                f = client.submit(score, runs_future, gains, pure=False, key=f"backstep-tune-{trial.number}-"
-                                                                             f"{os.getpid()}-{time.time_ns()}")
-                inflight[f] = trial
+                submit(trial)
             if not inflight:
                 continue
-            finished, _ = wait(list(inflight), return_when="FIRST_COMPLETED")
+            try:
+                finished, _ = wait(list(inflight), return_when="FIRST_COMPLETED")
+            except FuturesCancelledError:  # wait() raises for a cancelled future instead of returning it
+                finished = {f for f in inflight if f.cancelled()}
             for f in finished:
                 trial = inflight.pop(f)
+                if f.cancelled() and resubmitted.get(trial.number, 0) < RESUBMITS:
+                    resubmitted[trial.number] = resubmitted.get(trial.number, 0) + 1
+                    echo(f"tune: trial {trial.number}: its task was lost with a worker; submitted again")
+                    runs_ref[:] = client.scatter([runs], broadcast=True)
+                    submit(trial)
+                    continue
                 try:
                     s: Score = f.result()
-                except Exception as e:  # the task raised, or killed its workers too often
+                except Exception as e:  # the task raised, killed its workers too often, or was cancelled
                     s = Score(False, f"{type(e).__name__}: {e}")
                 f.release()
                 _tell(study, space, trial, s, constraints)
