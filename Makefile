@@ -7,6 +7,13 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 WERROR ?= $(if $(CI),ON,OFF)
+# `make test` alone runs its prerequisites two at a time (JOBS), so that the downloads and
+# installs (apt-get and pip, each one at a time behind its lock) go beside the C++ build instead
+# of after it; the Python extension still waits for build/, whose objects it takes from ccache.
+ifeq ($(MAKECMDGOALS),test)
+MAKEFLAGS += -j$(JOBS)
+PY_AFTER := build
+endif
 # The exact PyPI versions every pip install of the makefiles takes (tools/pydeps.py, `make lock`).
 LOCK ?= requirements/lock.txt
 

@@ -22,7 +22,8 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 PY_JOBS ?= 2
-PIP := PIP_DISABLE_PIP_VERSION_CHECK=1 $(PY) -m pip
+# One pip at a time in the venv (make test runs its prerequisites two at a time): flock.
+PIP := PIP_DISABLE_PIP_VERSION_CHECK=1 flock $(VENV)/.pip-lock $(PY) -m pip
 PIP_LOCK ?= -c $(LOCK)
 PIP_INSTALL = $(PIP) install -q $(PIP_LOCK)
 # The requirement strings of pyproject.toml's groups (core, build, or an extra), shell-quoted.
@@ -56,7 +57,7 @@ $(PY_DEPS_STAMP): $(LOCK) pyproject.toml | $(PY)
 # if the two command lines hash alike: the same compiler name (CMake's default
 # c++, where scikit-build-core would take Python's g++) and a build directory
 # as deep as build/ (ccache's base_dir makes paths relative to it).
-$(PY_STAMP): $(PY_SOURCES) $(PY_DEPS_STAMP)
+$(PY_STAMP): $(PY_SOURCES) $(PY_DEPS_STAMP) | $(PY_AFTER)
 	@echo "python: building and installing the backstep package into $(VENV)"
 	CXX=$${CXX:-c++} CMAKE_BUILD_PARALLEL_LEVEL=$(PY_JOBS) $(PIP) install -q --no-build-isolation --no-deps \
 	  --config-settings=build-dir=$(PY_BUILD_DIR) \

@@ -27,7 +27,10 @@ if [ ${#missing[@]} -gt 0 ]; then
     [ "$arch" = "$(dpkg --print-architecture)" ] && continue
     dpkg --print-foreign-architectures | grep -qx "$arch" || $SUDO dpkg --add-architecture "$arch"
   done
-  # Another apt-get (a background CI stage, another make target) holds dpkg's lock: wait for it.
+  # One of these at a time (make test runs its prerequisites two at a time, CI has background
+  # stages): our own lock, then apt's, waited for when another apt-get holds dpkg's.
+  exec 9>"${TMPDIR:-/tmp}/backstep-install-deps.lock"
+  flock 9
   $SUDO apt-get -o DPkg::Lock::Timeout=1200 update -qq
   $SUDO apt-get -o DPkg::Lock::Timeout=1200 install -y -qq --no-install-recommends "${missing[@]}"
 fi
