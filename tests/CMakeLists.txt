@@ -37,6 +37,14 @@ target_include_directories(backstep_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(backstep_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/support/eigen_checks.hpp
                        $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
 target_compile_definitions(backstep_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+# The tests at -O1 in an optimised build: their units are the build's largest (a unity group
+# compiled in 86 CPU-s at -O1 against 116 at -O3, GCC 12) and they run a few seconds either way.
+# The library, the batch kernels and the CLI they test keep the build type's -O3, and the
+# tests' own arithmetic rounds alike at any level (no fast-math; x86-64 has no fused
+# multiply-add without -mfma, and the ARM64 build turns contraction off).
+if(NOT BACKSTEP_SANITIZE)
+  target_compile_options(backstep_tests PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O1>)
+endif()
 # The paths only in support/test_paths.cpp: the other units stay the same in
 # every checkout, so ccache shares them between work trees.
 set_source_files_properties(support/test_paths.cpp PROPERTIES COMPILE_DEFINITIONS
