@@ -24,6 +24,7 @@ set(BACKSTEP_TEST_GROUPS
   "scenario_config: test_cli test_config_loader test_computed_torque test_direct_model test_gain_tuner test_adaptive_wiring test_readme_figures"
   "networks: test_sigmoid_net test_sigmoid_net_realtime test_sigmoid_net_training test_sigmoid_net_text"
   "kernels: test_dynamics test_kinematics test_kanayama test_trajectory test_fixed_waypoints test_rk4 test_wheel_pd test_vector_exp test_float_exp test_sin_cos test_random test_sensors test_actuator test_step_normalisation test_metrics test_closed_loop_sensitivity test_cusps test_wheel_pid test_posture_law"
+  "nmpc: test_unicycle_rk4 test_interior_point_qp test_nmpc"
 )
 
 file(GLOB BACKSTEP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
