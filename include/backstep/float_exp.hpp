@@ -2,12 +2,14 @@
 // sigmoid's exponential on an FPU without SIMD or double precision (the
 // Cortex-M4F of the firmware build).
 //
-// Why: on the Cortex-M4F (FPv4-SP: single precision only) newlib's expf
-// computes in double, which that FPU does not have, so each call runs the
-// software double routines; the network controllers make ten such calls a
-// control step, more than half of the step's instructions. Here every
-// operation is a float multiply or add the FPU executes, plus two integer
-// operations that build 2^n:
+// Why: on the Cortex-M4F the networks' exponentials were newlib's expf
+// calls, ten a control step, each through its errno wrapper and range
+// branches. Here (a header: no libm call) every operation is a float
+// multiply or add the FPv4-SP FPU executes, plus two integer operations that
+// build 2^n. newlib's expf is single precision too, so the gain is small
+// (make firmware-run, median control step on the circle: adaptive-nn 9 714
+// -> 9 530 instructions, nn-computed-torque 9 798 -> 9 673); the rest of
+// those steps is the networks' and the adaptation laws' arithmetic.
 //
 //     n = round(x log2 e)            (the 1.5·2^23 trick: x log2 e + 1.5·2^23
 //                                     holds n in its low mantissa bits)

@@ -29,10 +29,9 @@
 //
 // The firmware build is the exception for float: with BACKSTEP_FLOAT_EXP = 1
 // (the default on a Cortex-M, ARM's M profile) float takes float_exp.hpp's
-// exp_float one element at a time, because there Eigen has no SIMD and
-// calls libm's expf, which on the Cortex-M4F computes in software double
-// precision. Elsewhere the default is 0: the host builds, and their logs, do
-// not depend on it.
+// exp_float one element at a time, because there Eigen has no SIMD
+// and calls libm's expf. Elsewhere the default is 0: the host builds, and
+// their logs, do not depend on it.
 #pragma once
 
 #include <Eigen/Core>
