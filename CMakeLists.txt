@@ -57,6 +57,15 @@ target_include_directories(backstep_core INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(backstep_core INTERFACE Eigen3::Eigen)
 target_compile_features(backstep_core INTERFACE cxx_std_17)
+# ARM64 has fused multiply-add in its base instruction set: GCC contracts
+# a * b + c into it (its default for C++ is -ffp-contract=fast) and Eigen's
+# NEON products call it wherever __ARM_FEATURE_FMA is defined. The x86-64
+# baseline the results were made on has none, and the batch kernel's lanes
+# round as the scalar core does only without it; so the project's own ARM64
+# builds round each product and sum apart, as x86-64 does (make test-arm64).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
+  target_compile_options(backstep_core INTERFACE "$<BUILD_INTERFACE:-ffp-contract=off;-U__ARM_FEATURE_FMA>")
+endif()
 
 install(TARGETS backstep_core EXPORT backstepTargets)
 install(DIRECTORY include/backstep DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -52,8 +52,19 @@ set_source_files_properties(support/test_paths.cpp PROPERTIES COMPILE_DEFINITION
   "BACKSTEP_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";BACKSTEP_BINARY_DIR=\"${PROJECT_BINARY_DIR}\"")
 if(TARGET backstep_config)
   target_link_libraries(backstep_tests PRIVATE backstep::config)
+  set(BACKSTEP_TEST_CLI $<TARGET_FILE:backstep_cli>)
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    # A cross build (make test-arm64): the tests run under the emulator, but the shell they
+    # start the CLI with is the host's, which cannot exec an aarch64 program: a script runs
+    # it under the emulator.
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
+    set(BACKSTEP_TEST_CLI ${CMAKE_CURRENT_BINARY_DIR}/backstep-emulated)
+    file(GENERATE OUTPUT ${BACKSTEP_TEST_CLI}
+         CONTENT "#!/bin/sh\nexec ${emulator} $<TARGET_FILE:backstep_cli> \"$@\"\n"
+         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+  endif()
   set_property(SOURCE support/test_paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS
-    "BACKSTEP_CLI_PATH=\"$<TARGET_FILE:backstep_cli>\"")
+    "BACKSTEP_CLI_PATH=\"${BACKSTEP_TEST_CLI}\"")
   add_dependencies(backstep_tests backstep_cli)
 endif()
 
@@ -74,6 +85,14 @@ endif()
 
 gtest_discover_tests(backstep_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# A cross build hands its toolchain and emulator to the outside projects below.
+set(BACKSTEP_CONSUMER_CROSS)
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  get_filename_component(toolchain "${CMAKE_TOOLCHAIN_FILE}" ABSOLUTE BASE_DIR ${PROJECT_SOURCE_DIR})
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
+  set(BACKSTEP_CONSUMER_CROSS -DTOOLCHAIN=${toolchain} "-DEMULATOR=${emulator}")
+endif()
+
 # An outside project against an installed prefix: find_package(backstep) + backstep::core.
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND}
@@ -81,6 +100,7 @@ add_test(NAME install_consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
     -DGENERATOR=${CMAKE_GENERATOR}
     -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+    ${BACKSTEP_CONSUMER_CROSS}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
 
@@ -98,6 +118,7 @@ if(TARGET backstep_config AND NOT BACKSTEP_SANITIZE)
       -DPROJECT_DIR=${PROJECT_SOURCE_DIR}/examples/embed -DEXECUTABLE=embed
       "-DRUN_ARGS=<prefix>/${CMAKE_INSTALL_DATADIR}/backstep/config/scenarios/circular.yaml"
       -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+      ${BACKSTEP_CONSUMER_CROSS}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(example_embed PROPERTIES LABELS "install;example" TIMEOUT 600)
 endif()

@@ -147,9 +147,20 @@ ScalarResult scalar_run(const ScenarioConfig& s, const std::string& controller) 
   return {run.simulation().metrics(), run.simulation().faults(), run.simulation().log(), run.controller().name()};
 }
 
+/// The batch kernels this build has, the baseline first.
+std::vector<std::string> built_kernels() {
+#if defined(__x86_64__) || defined(__i386__)
+  return {"sse2", "avx2", "avx512"};
+#elif defined(__aarch64__)
+  return {"baseline", "neon"};
+#else
+  return {"baseline"};
+#endif
+}
+
 std::vector<std::string> kernels() {
   std::vector<std::string> isas;
-  for (const char* isa : {"sse2", "avx2", "avx512"}) {
+  for (const std::string& isa : built_kernels()) {
     try {
       batch::kernel_name(isa);
       isas.push_back(isa);
@@ -187,12 +198,17 @@ void expect_batch_equals_scalar(const std::vector<ScenarioConfig>& runs, const s
 TEST(Batch, EveryKernelOfTheBuildRunsOnThisCpu) {
   // The equality tests run each kernel this CPU has. One it lacks (the AVX-512 kernel on an
   // AVX2-only machine: no emulator in Debian runs AVX-512) is not exercised on it: said here as a
-  // skip that ctest lists, never dropped in silence. SSE2 is every x86-64's.
+  // skip that ctest lists, never dropped in silence. SSE2 is every x86-64's; on ARM64 the
+  // baseline kernel runs everywhere and NEON wherever the processor has Advanced SIMD
+  // (every ARM64 Linux machine, and qemu-aarch64).
   const std::vector<std::string> ran = kernels();
   ASSERT_FALSE(ran.empty()) << "no batch kernel runs on this CPU";
-  EXPECT_EQ(ran.front(), "sse2");
+  EXPECT_EQ(ran.front(), built_kernels().front());
+#if defined(__aarch64__)
+  EXPECT_EQ(batch::kernel_name(), "neon") << "ARM64 Linux has Advanced SIMD: the automatic choice is NEON";
+#endif
   std::string missing;
-  for (const char* isa : {"sse2", "avx2", "avx512"}) {
+  for (const std::string& isa : built_kernels()) {
     if (std::find(ran.begin(), ran.end(), isa) == ran.end()) missing += std::string(missing.empty() ? "" : ", ") + isa;
   }
   if (!missing.empty()) {

@@ -23,6 +23,16 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(BACKSTEP_BATCH_FLAGS_sse2 -mno-avx)
   set(BACKSTEP_BATCH_FLAGS_avx2 -mavx2 -mno-fma -mno-avx512f)
   set(BACKSTEP_BATCH_FLAGS_avx512 -mavx512f -mno-fma)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
+  # ARM64 (make test-arm64): `neon`, Advanced SIMD with float64x2_t lanes
+  # (lanes.hpp and lanes_neon.hpp), and `baseline`, the same source without
+  # SIMD (+nosimd: the lanes one after another in the FP registers) for a
+  # processor without Advanced SIMD. Chosen at run time from AT_HWCAP.
+  set(BACKSTEP_BATCH_ISAS baseline neon)
+  set(BACKSTEP_BATCH_LANES_baseline 2 CACHE STRING "Runs per block of the ARM64 batch kernel without SIMD")
+  set(BACKSTEP_BATCH_LANES_neon 2 CACHE STRING "Runs per block of the NEON batch kernel")
+  set(BACKSTEP_BATCH_FLAGS_baseline -march=armv8-a+nosimd)
+  set(BACKSTEP_BATCH_FLAGS_neon -march=armv8-a+simd)
 else()
   set(BACKSTEP_BATCH_ISAS sse2)  # the baseline kernel, under the same name
   set(BACKSTEP_BATCH_FLAGS_sse2)

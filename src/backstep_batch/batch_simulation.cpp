@@ -13,6 +13,11 @@
 
 #include "kernel_api.hpp"
 
+#if defined(__aarch64__)
+#include <asm/hwcap.h>
+#include <sys/auxv.h>
+#endif
+
 namespace backstep::batch {
 namespace {
 
@@ -31,6 +36,13 @@ const KernelOps& select_kernel(const std::string& requested) {
   if (name == "sse2") return kernel_sse2();
   throw std::invalid_argument("batch kernel isa = " + name + ": expected sse2, avx2 or avx512, one this CPU runs (" +
                               std::string(avx512 ? "all three" : avx2 ? "sse2, avx2" : "sse2") + ")");
+#elif defined(__aarch64__)
+  const bool neon = (getauxval(AT_HWCAP) & HWCAP_ASIMD) != 0;
+  if (name.empty()) name = neon ? "neon" : "baseline";
+  if (name == "neon" && neon) return kernel_neon();
+  if (name == "baseline") return kernel_baseline();
+  throw std::invalid_argument("batch kernel isa = " + name + ": expected baseline or neon, one this CPU runs (" +
+                              std::string(neon ? "both" : "baseline") + ")");
 #else
   if (name.empty() || name == "baseline") return kernel_sse2();  // built without -m flags elsewhere
   throw std::invalid_argument("batch kernel isa = " + name + ": expected baseline on this processor");

@@ -31,7 +31,8 @@ struct BatchOptions {
   std::string controller;  ///< one of controller_types() for every run; empty: each scenario's own
   bool logs = false;       ///< keep every run's log (LogRow per period)
   /// Instruction set of the kernel: "" (the best this CPU has, or the
-  /// environment variable BACKSTEP_BATCH_ISA), "sse2", "avx2", "avx512".
+  /// environment variable BACKSTEP_BATCH_ISA), "sse2", "avx2", "avx512";
+  /// on ARM64 "baseline" or "neon".
   std::string isa;
 };
 
@@ -53,7 +54,8 @@ std::vector<BatchRun> simulate_batch(const std::vector<ScenarioConfig>& scenario
 /// controller: the scenario's own), or nullptr when it does.
 const char* scalar_reason(const ScenarioConfig& scenario, const std::string& controller = "");
 
-/// The kernel a call with this `isa` option uses ("sse2", "avx2", "avx512")
+/// The kernel a call with this `isa` option uses ("sse2", "avx2", "avx512";
+/// ARM64: "baseline", "neon")
 /// and its lanes per block. Throws std::invalid_argument for an unknown
 /// name or one this CPU cannot run.
 std::string kernel_name(const std::string& isa = "");

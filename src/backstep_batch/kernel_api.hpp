@@ -83,7 +83,7 @@ struct ChunkIO {
 /// non-finite number, an angle beyond its exact wrap) are flagged in
 /// `exotic` and the driver runs them again with the scalar core.
 struct KernelOps {
-  const char* name;  ///< "sse2", "avx2", "avx512"
+  const char* name;  ///< "sse2", "avx2", "avx512"; on ARM64 "baseline", "neon"
   int lanes;         ///< runs per block
   /// A block in its initial state; `params[lane]` for every lane.
   void* (*create)(KernelController controller, int substeps, const LaneParams* const* params);
@@ -97,5 +97,8 @@ struct KernelOps {
 const KernelOps& kernel_sse2();
 const KernelOps& kernel_avx2();
 const KernelOps& kernel_avx512();
+// ARM64's (src/backstep_batch/CMakeLists.txt): without SIMD, and NEON.
+const KernelOps& kernel_baseline();
+const KernelOps& kernel_neon();
 
 }  // namespace backstep::batch

@@ -1,7 +1,8 @@
 // Lane vectors for the batch kernel: N doubles, one per run, as GCC vector
 // extensions. The same source gives SSE2, AVX2 or AVX-512 code depending on
 // the unit's -m flags; each kernel's N is one register's width (SSE2 2,
-// AVX2 4, AVX-512 8: src/backstep_batch/CMakeLists.txt).
+// AVX2 4, AVX-512 8: src/backstep_batch/CMakeLists.txt). On ARM64 the
+// `neon` unit takes a few operations from lanes_neon.hpp instead.
 //
 // Every operation here is the IEEE operation the scalar core performs on
 // each lane, in the same order: + − × ÷ and √ are correctly rounded, so a
@@ -94,3 +95,7 @@ BACKSTEP_LANE_INLINE D nonfinite_marker(D x) {
 }
 
 }  // namespace backstep::batch::BACKSTEP_BATCH_NS
+
+#if defined(__aarch64__) && defined(__ARM_NEON)
+#include "lanes_neon.hpp"
+#endif
