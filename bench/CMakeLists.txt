@@ -7,6 +7,10 @@ find_package(benchmark REQUIRED)
 add_executable(backstep_bench backstep_bench.cpp)
 target_link_libraries(backstep_bench PRIVATE backstep::core backstep_allocation_counter benchmark::benchmark
                       backstep_warnings)
+# A solve of the real-time NMPC (include/backstep/nmpc.hpp), the solves of a closed loop replayed.
+add_executable(backstep_nmpc_bench nmpc_bench.cpp)
+target_link_libraries(backstep_nmpc_bench PRIVATE backstep::core backstep_allocation_counter benchmark::benchmark
+                      backstep_warnings)
 
 # callgrind driver: runs N control steps after a warm-up, with collection
 # switched on only around the measured loop (valgrind/callgrind.h macros are
